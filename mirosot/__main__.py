@@ -1,0 +1,5 @@
+import sys
+
+from mirosot.cli import main
+
+sys.exit(main())

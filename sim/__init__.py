@@ -1,0 +1,1 @@
+"""Batched kinematic simulator of FIRA MiroSot 5 vs 5."""
