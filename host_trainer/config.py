@@ -1,0 +1,217 @@
+"""`TrainConfig`: every hyper-parameter of a training run, loadable from TOML.
+
+A TOML file holds a flat table of the fields below (unknown keys are refused so
+that a typo never silently falls back to a default). Validation runs in
+`__post_init__`; every error names `TrainConfig.<field>` and the allowed range.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+TIERS = ("tier1", "tier2", "tier3", "tier4")
+
+
+@dataclass
+class TrainConfig:
+    """Hyper-parameters of multi-agent fuzzy Q-learning with PNN action prediction."""
+
+    seed: int = 0
+    """Root seed: the worlds, vision, opponents and action selection all derive from it."""
+    matches: int = 8
+    """Matches stepped together in one batched world (B)."""
+    trials: int = 200
+    """Trials in the run. A trial is `trial_seconds` of play in every match, from a kick-off."""
+    trial_seconds: float = 20.0
+    """Match seconds per trial."""
+    decision_frames: int = 6
+    """Frames between two decisions (K); skills run every frame in between."""
+    gamma: float = 0.95
+    """Discount factor (gamma of Eq 1, 17, 19; beta of Eq 2)."""
+    trace_lambda: float = 0.7
+    """Eligibility-trace decay lambda (Eq 19)."""
+    trace_kind: str = "replacing"
+    """'replacing' (a rule's trace restarts at its latest firing) or 'accumulating' (Eq 19)."""
+    trace_cutoff: float = 0.01
+    """Traces older than (gamma*lambda)^H < cutoff are dropped (exact up to this factor)."""
+    lr_start: float = 0.1
+    """Learning rate alpha_t at trial 0 (Eq 17)."""
+    lr_end: float = 0.01
+    """Learning rate at the last trial; geometric interpolation in between."""
+    temperature_start: float = 2.0
+    """Boltzmann temperature T at trial 0 (Eq 14)."""
+    temperature_end: float = 0.1
+    """Temperature at the last trial; geometric interpolation in between."""
+    n_joint_teammates: int = 3
+    """Teammates in each agent's joint action, 0..3 (the paper: all of them, 3)."""
+    selection: str = "eq26"
+    """'eq26': nearest action to the defuzzified Eq 15 output; 'qmax': argmax of Eq 16."""
+    next_value: str = "expected"
+    """Next-state value of Eq 17: 'expected' (Eq 2-3, own Boltzmann policy) or 'max' (Eq 1)."""
+    joint_action_source: str = "predicted"
+    """Teammates' part of the updated joint action: 'predicted' (PNN, the paper) or 'actual'."""
+    rule_prune: float = 0.001
+    """Un-normalised rule strengths below this are zero (the engine's table threshold)."""
+    initial_q: float = 0.0
+    """Initial value of every q."""
+    pnn_sigma: float = 0.3
+    """PNN smoothing coefficient sigma (Eq 4)."""
+    pnn_max_per_class: int = 64
+    """Stored samples per action class (at most the engine's 64)."""
+    pnn_add_threshold: float = 2.0
+    """A decision whose agent reward r_k is at least this ('great reinforcement') is stored."""
+    pnn_lambda1: float = 1.0
+    """Loss scale for a positive class reward (Eq 10)."""
+    pnn_lambda2: float = 1.0
+    """Loss scale for a negative class reward (Eq 10)."""
+    pnn_loss_rate: float = 0.05
+    """Rate of the running mean of each class's reward that feeds Eq 10."""
+    pnn_relabel_period: int = 5
+    """Every this many trials stored samples move to the class Q now prefers (0 = never)."""
+    reward_score: float = 10.0
+    """|r^1| for a goal (Eq 27)."""
+    reward_tau: float = 0.001
+    """tau of Eq 28, per mm of mean d_B2HG - d_B2OG."""
+    reward_possession_ratio: float = 3.0
+    """|r^3| for the possession ratio rising or not (Eq 29)."""
+    reward_possession_change: float = 4.0
+    """|r^4| for gaining or losing possession (Eq 30)."""
+    reward_right_action: float = 2.0
+    """r^5 for performing the right action (Eq 31)."""
+    w_role_active: float = 2.0
+    """w_r of the active player (nearest our field player to the ball), Eq 35."""
+    w_role_helper: float = 1.0
+    """w_r of the other field players, Eq 35."""
+    w_action_success: float = 1.0
+    """w_a when the agent's action succeeded in the interval, Eq 35."""
+    w_action_fail: float = 0.0
+    """w_a otherwise, Eq 35."""
+    w_possession: float = 1.0
+    """w_p when the agent's robot holds the ball for our team, Eq 35."""
+    w_no_possession: float = 0.0
+    """w_p otherwise, Eq 35."""
+    sharing_period: int = 5
+    """Policy sharing (Eq 34) every P trials; 0 = off."""
+    curriculum: list[str] = field(default_factory=lambda: list(TIERS))
+    """Opponent tiers in order, weak to strong."""
+    promote_win_rate: float = 0.6
+    """Promotion to the next tier when the last evaluation period's win rate reaches this."""
+    promote_min_trials: int = 10
+    """... and at least this many trials were played at the current tier."""
+    final_tier_fraction: float = 0.2
+    """The last fraction of the trials always plays the last tier."""
+    eval_period: int = 10
+    """Trials per evaluation period (metrics rows, promotion checks)."""
+    checkpoint_period: int = 5
+    """A checkpoint every this many trials (and at the end)."""
+    workers: int = 1
+    """Rollout workers; this build runs one process (see docs/training.md)."""
+
+    def __post_init__(self) -> None:
+        try:
+            self._validate()
+        except ValueError as err:
+            raise ValueError(f"TrainConfig.{err}") from None
+
+    def _validate(self) -> None:
+        ints = {"seed": (0, None), "matches": (1, 4096), "trials": (1, None),
+                "decision_frames": (1, 600), "n_joint_teammates": (0, 3),
+                "pnn_max_per_class": (1, 64), "pnn_relabel_period": (0, None),
+                "sharing_period": (0, None), "promote_min_trials": (0, None),
+                "eval_period": (1, None), "checkpoint_period": (1, None),
+                "workers": (1, 1)}  # fmt: skip
+        for name, (low, high) in ints.items():
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise ValueError(f"{name} must be an integer, got {v!r}")
+            if v < low or (high is not None and v > high):
+                top = "" if high is None else f"..{high}"
+                raise ValueError(f"{name} must be in {low}{top}, got {v}")
+        floats = {"trial_seconds": (0.0, None, False), "gamma": (0.0, 1.0, True),
+                  "trace_lambda": (0.0, 1.0, True), "trace_cutoff": (0.0, 1.0, False),
+                  "lr_start": (0.0, 1.0, False), "lr_end": (0.0, 1.0, False),
+                  "temperature_start": (0.0, None, False), "temperature_end": (0.0, None, False),
+                  "rule_prune": (0.0, 1.0, True), "initial_q": (None, None, True),
+                  "pnn_sigma": (0.0, None, False), "pnn_add_threshold": (None, None, True),
+                  "pnn_lambda1": (0.0, None, False), "pnn_lambda2": (0.0, None, False),
+                  "pnn_loss_rate": (0.0, 1.0, False), "reward_score": (0.0, None, True),
+                  "reward_tau": (0.0, None, True), "reward_possession_ratio": (0.0, None, True),
+                  "reward_possession_change": (0.0, None, True),
+                  "reward_right_action": (0.0, None, True),
+                  "w_role_active": (0.0, None, True), "w_role_helper": (0.0, None, False),
+                  "w_action_success": (0.0, None, True), "w_action_fail": (0.0, None, True),
+                  "w_possession": (0.0, None, True), "w_no_possession": (0.0, None, True),
+                  "promote_win_rate": (0.0, 1.0, True),
+                  "final_tier_fraction": (0.0, 1.0, True)}  # fmt: skip
+        for name, (low, high, closed_low) in floats.items():
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"{name} must be a finite number, got {v!r}")
+            setattr(self, name, float(v))
+            if low is not None and (v < low or (v == low and not closed_low)):
+                raise ValueError(f"{name} must be {'>=' if closed_low else '>'} {low}, got {v}")
+            if high is not None and v > high:
+                raise ValueError(f"{name} must be <= {high}, got {v}")
+        choices = {"trace_kind": ("replacing", "accumulating"), "selection": ("eq26", "qmax"),
+                   "next_value": ("expected", "max"),
+                   "joint_action_source": ("predicted", "actual")}  # fmt: skip
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if (not isinstance(self.curriculum, list) or not self.curriculum
+                or any(t not in TIERS for t in self.curriculum)):
+            raise ValueError(f"curriculum must be a non-empty list of {TIERS}, "
+                             f"got {self.curriculum!r}")
+        if self.w_role_helper <= 0.0:
+            raise ValueError("w_role_helper must be > 0 so that sum(delta) of Eq 35 is > 0")
+
+    @property
+    def n_joint(self) -> int:
+        """Joint actions per rule: 6^(1 + n_joint_teammates)."""
+        return 6 ** (1 + self.n_joint_teammates)
+
+    @property
+    def frames_per_trial(self) -> int:
+        return max(1, int(round(self.trial_seconds * 60.0)))
+
+    def learning_rate(self, trial: int) -> float:
+        """alpha_t: geometric from lr_start to lr_end over the run."""
+        return _geometric(self.lr_start, self.lr_end, trial, self.trials)
+
+    def temperature(self, trial: int) -> float:
+        """T of Eq 14: geometric from temperature_start to temperature_end over the run."""
+        return _geometric(self.temperature_start, self.temperature_end, trial, self.trials)
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> TrainConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ValueError(f"unknown TrainConfig field(s) {unknown}; known: {sorted(known)}")
+        return cls(**data)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> TrainConfig:
+        """Load a flat TOML table of fields; a `[train]` table is accepted as well."""
+        p = Path(path)
+        try:
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ValueError(f"config file {p} does not exist") from None
+        except tomllib.TOMLDecodeError as err:
+            raise ValueError(f"config file {p} is not valid TOML: {err}") from None
+        if set(data) == {"train"} and isinstance(data["train"], dict):
+            data = data["train"]
+        return cls.from_dict(data)
+
+
+def _geometric(start: float, end: float, trial: int, trials: int) -> float:
+    frac = min(max(trial / max(trials - 1, 1), 0.0), 1.0)
+    return float(start * (end / start) ** frac)

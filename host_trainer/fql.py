@@ -1,0 +1,336 @@
+"""Fuzzy Q-learning over joint actions (Jouffe 1998, the paper's Sect. 2.1 and 2.3), float.
+
+Batched over B matches x 4 learning agents (robots 1..4). Layout shared with the
+engine (engine_c/golden/fis.py, policy.py):
+
+- memberships mu[..., input, term], bell terms 1 / (1 + |(x - c)/a|^(2b)), the engine's
+  table parameters;
+- rule j = t1*243 + t2*81 + t3*27 + t4*9 + t5*3 + t6 (term of s1 most significant);
+- q[agent, rule, own action, teammate joint index]; teammate joint index
+  sum_i a_i * 6^(m-1-i) over the agent's first m teammates in robot order (teammate 1
+  most significant) - exactly the engine's 729 x 6^(1+m) q block per rule.
+
+Eligibility traces (Eq 18-19) are kept as a bounded history of the last H decision
+ticks (`Traces`), which equals the dense traces up to the dropped factor
+(gamma*lambda)^H < trace_cutoff. Following Jouffe, the trace increment of a fired rule
+is its strength alpha_bar_j(s_t) rather than 1, and Eq 18's alpha_bar factor lives in
+the trace; with lambda = 0 this is exactly Eq 18 with e = 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+N_INPUTS = 6
+N_TERMS = 3
+N_RULES = 729
+N_ACTIONS = 6
+N_AGENTS = 4
+
+
+def default_memberships() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """(a, b, c, rule_prune) of the engine's packaged default tables (same parameters)."""
+    import engine_c
+    from engine_c.tables import read_tables
+
+    t = read_tables(engine_c.default_tables())
+    return t.mf_a.copy(), t.mf_b.astype(np.float64), t.mf_c.copy(), t.params["rule_prune"]
+
+
+def bell_memberships(s: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """s (..., 6) -> mu (..., 6, 3): generalised bell terms S/M/B of every input."""
+    x = np.asarray(s, dtype=np.float64)[..., :, None]
+    u = np.abs((x - c) / a)
+    return 1.0 / (1.0 + u ** (2.0 * b))
+
+
+def rule_strengths(mu: np.ndarray, prune: float = 0.0) -> np.ndarray:
+    """mu (..., 6, 3) -> normalised strengths alpha_bar (..., 729) (product t-norm).
+
+    Strengths below `prune` are zero (the engine's threshold); if every rule is pruned,
+    the winner rule (strongest term of each input, first on ties) gets 1, as the engine.
+    """
+    lead = mu.shape[:-2]
+    m = mu.reshape(-1, N_INPUTS, N_TERMS)
+    alpha = m[:, 0, :]
+    for i in range(1, N_INPUTS):
+        alpha = (alpha[:, :, None] * m[:, i, None, :]).reshape(alpha.shape[0], -1)
+    alpha = np.where(alpha < prune, 0.0, alpha)
+    total = alpha.sum(axis=1, keepdims=True)
+    winner = np.zeros(m.shape[0], dtype=np.int64)
+    for i in range(N_INPUTS):
+        winner = winner * 3 + np.argmax(m[:, i, :], axis=1)
+    fallback = np.zeros_like(alpha)
+    fallback[np.arange(m.shape[0]), winner] = 1.0
+    bar = np.where(total > 0, alpha / np.where(total > 0, total, 1.0), fallback)
+    return bar.reshape(*lead, N_RULES)
+
+
+def teammates_of(agent: int, m: int) -> list[int]:
+    """The first m teammates of `agent` (0..3) in robot order, as the engine takes them."""
+    return [p for p in range(N_AGENTS) if p != agent][:m]
+
+
+def teammate_weights(post: np.ndarray) -> np.ndarray:
+    """post (..., m, 6) teammates' action probabilities -> (..., 6^m) products, teammate 1
+    most significant (the P^2 ... P^n factors of Eq 12-13)."""
+    lead, m = post.shape[:-2], post.shape[-2]
+    w = np.ones((*lead, 1))
+    for i in range(m):
+        w = (w[..., :, None] * post[..., i, None, :]).reshape(*lead, -1)
+    return w
+
+
+def marginal_q(q_agent: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Eq 12-13: q_agent (729, 6, K), weights (N, K) -> q(s, a^1) per rule (N, 729, 6)."""
+    k = q_agent.shape[-1]
+    flat = q_agent.reshape(N_RULES * N_ACTIONS, k)
+    # einsum streams the table once; BLAS gemm was ~4x slower on this shape (2 shared cores)
+    return np.einsum("jk,bk->bj", flat, weights).reshape(weights.shape[0], N_RULES, N_ACTIONS)
+
+
+def boltzmann(q: np.ndarray, temperature: float) -> np.ndarray:
+    """Eq 14 with beta = 1 (folded into T): probabilities over the last axis."""
+    if not temperature > 0:
+        raise ValueError(f"temperature must be > 0, got {temperature}")
+    z = q / temperature
+    z = z - z.max(axis=-1, keepdims=True)  # shift for exp range; cancels in the ratio
+    e = np.exp(z)
+    return e / e.sum(axis=-1, keepdims=True)
+
+
+def sample_categorical(probs: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """0-based draws from probs (..., n) with uniforms u (...) in [0, 1)."""
+    cdf = np.cumsum(probs, axis=-1)
+    draw = (u[..., None] >= cdf).sum(axis=-1)
+    return np.minimum(draw, probs.shape[-1] - 1)
+
+
+def inferred_action(alpha_bar: np.ndarray, rule_actions: np.ndarray) -> np.ndarray:
+    """Eq 15: a(s) = sum_j alpha_bar_j a_jl* (action numbers 1..6)."""
+    return (alpha_bar * rule_actions).sum(axis=-1)
+
+
+def nearest_action(a_bar: np.ndarray) -> np.ndarray:
+    """Eq 26: the action number nearest to a_bar (1..6); an exact tie goes to the lower."""
+    a = np.clip(a_bar, 1.0, 6.0)
+    return np.clip(np.ceil(a - 0.5), 1, 6).astype(np.int64)
+
+
+def q_value(alpha_bar: np.ndarray, q_selected: np.ndarray) -> np.ndarray:
+    """Eq 16: Q = sum_j alpha_bar_j q_jl*."""
+    return (alpha_bar * q_selected).sum(axis=-1)
+
+
+def aggregate_q(alpha_bar: np.ndarray, qm: np.ndarray) -> np.ndarray:
+    """sum_j alpha_bar_j q(j, a) for every own action a: (..., 729), (..., 729, 6) -> (..., 6)."""
+    return np.einsum("...j,...ja->...a", alpha_bar, qm)
+
+
+def qmax_action(alpha_bar: np.ndarray, qm: np.ndarray) -> np.ndarray:
+    """The q-max selection: argmax_a sum_j alpha_bar_j q(j, a), as action numbers 1..6."""
+    return np.argmax(aggregate_q(alpha_bar, qm), axis=-1) + 1
+
+
+def state_value(alpha_bar: np.ndarray, qm: np.ndarray, probs: np.ndarray | None) -> np.ndarray:
+    """Value of a state for Eq 17: teammates already marginalised in qm (Eq 3).
+
+    probs None: Eq 1's max over the own action per rule; otherwise Eq 2-3's expectation
+    under the own Boltzmann policy per rule.
+    """
+    per_rule = qm.max(axis=-1) if probs is None else (probs * qm).sum(axis=-1)
+    return (alpha_bar * per_rule).sum(axis=-1)
+
+
+def td_delta(reward: np.ndarray, gamma: float, v_next: np.ndarray, q_now: np.ndarray,
+             lr: float) -> np.ndarray:
+    """Eq 17: Delta Q = alpha [r + gamma V(s_t+1) - Q(s_t, a_t)]."""
+    return lr * (reward + gamma * v_next - q_now)
+
+
+def trace_horizon(gamma: float, lam: float, cutoff: float, cap: int = 256) -> int:
+    """History length H with (gamma*lambda)^H < cutoff (1 when gamma*lambda = 0)."""
+    gl = gamma * lam
+    if gl <= 0.0:
+        return 1
+    if gl >= 1.0:
+        return cap
+    return int(min(cap, max(1, math.ceil(math.log(cutoff) / math.log(gl)))))
+
+
+class Traces:
+    """Eligibility traces (Eq 19) of B x 4 agents as the last H decision ticks.
+
+    Tick k holds weights w_k[b, i, j] = alpha_bar_j(s_k) (0 where agent i did not decide)
+    and the chosen joint index idx_k[b, i, j]. The trace of (i, j, l) at tick t is
+    sum_k (gamma lambda)^(t-k) w_k [idx_k = l] ('accumulating', Eq 19 with increment
+    alpha_bar). 'replacing': when rule j fires again for (b, i), its older ticks are
+    cleared, so its trace is (gamma lambda)^(t-k*) alpha_bar_j(s_k*) on the latest choice
+    only (Singh and Sutton's replacing traces: the other actions of the rule reset to 0).
+    """
+
+    def __init__(self, batch: int, n_joint: int, gamma: float, lam: float, cutoff: float,
+                 kind: str) -> None:
+        if kind not in ("replacing", "accumulating"):
+            raise ValueError(f"trace kind must be 'replacing' or 'accumulating', got {kind!r}")
+        self.kind = kind
+        self.decay = gamma * lam
+        self.horizon = trace_horizon(gamma, lam, cutoff)
+        self.n_joint = n_joint
+        self.w = np.zeros((self.horizon, batch, N_AGENTS, N_RULES))
+        self.idx = np.zeros((self.horizon, batch, N_AGENTS, N_RULES), dtype=np.int64)
+        self.tick = np.full(self.horizon, -1, dtype=np.int64)  # -1 = empty slot
+        self.now = 0
+
+    def reset(self) -> None:
+        self.w[:] = 0.0
+        self.tick[:] = -1
+        self.now = 0
+
+    def push(self, alpha_bar: np.ndarray, joint_idx: np.ndarray, decided: np.ndarray) -> None:
+        """Eq 19 at tick `now`: alpha_bar (B,4,729), joint_idx (B,4,729), decided (B,4) bool."""
+        w = np.where(decided[..., None], alpha_bar, 0.0)
+        if self.kind == "replacing":
+            fired = w > 0.0
+            self.w *= ~fired[None]
+        slot = self.now % self.horizon
+        self.w[slot] = w
+        self.idx[slot] = joint_idx
+        self.tick[slot] = self.now
+
+    def advance(self) -> None:
+        """One decision tick passes (every trace decays by gamma*lambda)."""
+        self.now += 1
+
+    def apply(self, q: np.ndarray, delta: np.ndarray) -> None:
+        """Eq 18: q[i, j, l] += Delta Q_b,i * e_b,i(j, l), summed over the B matches.
+
+        q (4, 729, 6, K) is updated in place; delta (B, 4).
+        """
+        used = self.tick >= 0
+        if not used.any() or not np.any(delta):
+            return
+        age = np.where(used, self.now - self.tick, 0)
+        factor = np.where(used, self.decay ** age.astype(np.float64), 0.0)  # (H,)
+        contrib = self.w * factor[:, None, None, None] * delta[None, :, :, None]
+        nz = np.nonzero(contrib)
+        agent, rule = nz[2], nz[3]
+        flat = (agent * N_RULES + rule) * self.n_joint + self.idx[nz]
+        out = q.reshape(-1)
+        np.add.at(out, flat, contrib[nz])
+
+
+@dataclass
+class Decision:
+    """One decision tick of B matches x 4 agents."""
+
+    actions: np.ndarray
+    """(B, 4) executed action numbers 1..6."""
+    alpha_bar: np.ndarray
+    """(B, 4, 729) normalised rule strengths."""
+    rule_actions: np.ndarray
+    """(B, 4, 729) own action chosen in each rule, 0-based (Eq 14)."""
+    teammate_index: np.ndarray
+    """(B, 4) teammate joint index of the predicted (most probable) teammates' actions."""
+    value: np.ndarray
+    """(B, 4) state value of this state (Eq 2-3 or Eq 1), the V(s_t+1) of the last tick."""
+
+
+class FuzzyQ:
+    """Four agents' joint-action q tables and the selection / update of the method."""
+
+    def __init__(self, n_joint_teammates: int = 3, initial_q: float = 0.0,
+                 selection: str = "eq26", next_value: str = "expected",
+                 memberships: tuple[np.ndarray, np.ndarray, np.ndarray, float] | None = None,
+                 ) -> None:
+        if not 0 <= n_joint_teammates <= 3:
+            raise ValueError(f"n_joint_teammates must be 0..3, got {n_joint_teammates}")
+        if selection not in ("eq26", "qmax"):
+            raise ValueError(f"selection must be 'eq26' or 'qmax', got {selection!r}")
+        if next_value not in ("expected", "max"):
+            raise ValueError(f"next_value must be 'expected' or 'max', got {next_value!r}")
+        self.m = n_joint_teammates
+        self.k = 6 ** n_joint_teammates
+        self.selection = selection
+        self.next_value = next_value
+        a, b, c, prune = memberships if memberships is not None else default_memberships()
+        self.mf_a, self.mf_b, self.mf_c = (np.asarray(v, dtype=np.float64) for v in (a, b, c))
+        self.prune = float(prune)
+        self.q = np.full((N_AGENTS, N_RULES, N_ACTIONS, self.k), float(initial_q))
+
+    @property
+    def n_joint(self) -> int:
+        return N_ACTIONS * self.k
+
+    def strengths(self, s: np.ndarray) -> np.ndarray:
+        """s (..., 6) -> alpha_bar (..., 729)."""
+        return rule_strengths(bell_memberships(s, self.mf_a, self.mf_b, self.mf_c), self.prune)
+
+    def teammate_posteriors(self, post: np.ndarray, agent: int) -> np.ndarray:
+        """post (N, 4, 6) every agent's predicted probabilities -> (N, m, 6) of agent's mates."""
+        return post[:, teammates_of(agent, self.m), :]
+
+    def marginals(self, post: np.ndarray) -> np.ndarray:
+        """Eq 12-13 for every agent: post (B, 4, 6) -> qm (B, 4, 729, 6)."""
+        out = np.empty((post.shape[0], N_AGENTS, N_RULES, N_ACTIONS))
+        for i in range(N_AGENTS):
+            w = teammate_weights(self.teammate_posteriors(post, i))
+            out[:, i] = marginal_q(self.q[i], w)
+        return out
+
+    def predicted_index(self, post: np.ndarray) -> np.ndarray:
+        """(B, 4) teammate joint index of each agent's teammates' most probable actions."""
+        return self.actual_index(np.argmax(post, axis=-1) + 1)
+
+    def actual_index(self, actions: np.ndarray) -> np.ndarray:
+        """(B, 4) teammate joint index from the agents' action numbers (B, 4) 1..6."""
+        idx = np.zeros((actions.shape[0], N_AGENTS), dtype=np.int64)
+        for i in range(N_AGENTS):
+            for p in teammates_of(i, self.m):
+                idx[:, i] = idx[:, i] * N_ACTIONS + (actions[:, p] - 1)
+        return idx
+
+    def decide(self, s: np.ndarray, post: np.ndarray, temperature: float,
+               rng: np.random.Generator | None, greedy: bool = False) -> Decision:
+        """One tick: s (B, 4, 6) states, post (B, 4, 6) the PNN's predicted probabilities of
+        each agent's action. Boltzmann per rule (Eq 14) unless `greedy`."""
+        alpha_bar = self.strengths(s)
+        qm = self.marginals(post)
+        probs = None if greedy else boltzmann(qm, temperature)
+        bsz = s.shape[0]
+        if self.selection == "qmax":
+            agg = aggregate_q(alpha_bar, qm)  # (B, 4, 6)
+            if greedy:
+                choice = np.argmax(agg, axis=-1)
+            else:
+                assert rng is not None
+                choice = sample_categorical(boltzmann(agg, temperature), rng.random((bsz, 4)))
+            rule_actions = np.broadcast_to(choice[..., None], alpha_bar.shape).copy()
+            actions = choice + 1
+        else:
+            if greedy:
+                rule_actions = np.argmax(qm, axis=-1)
+            else:
+                assert rng is not None and probs is not None
+                rule_actions = sample_categorical(probs, rng.random(alpha_bar.shape))
+            actions = nearest_action(inferred_action(alpha_bar, rule_actions + 1.0))  # Eq 15, 26
+        use_probs = probs if self.next_value == "expected" and probs is not None else None
+        value = state_value(alpha_bar, qm, use_probs)
+        return Decision(actions=actions.astype(np.int64), alpha_bar=alpha_bar,
+                        rule_actions=rule_actions.astype(np.int64),
+                        teammate_index=self.predicted_index(post), value=value)
+
+    def joint_indices(self, d: Decision, teammate_index: np.ndarray | None = None) -> np.ndarray:
+        """(B, 4, 729) joint index of the chosen joint action a_jl* of every rule."""
+        mates = d.teammate_index if teammate_index is None else teammate_index
+        return d.rule_actions * self.k + mates[..., None]
+
+    def q_selected(self, joint_idx: np.ndarray) -> np.ndarray:
+        """(B, 4, 729) q_jl* of the given joint indices."""
+        flat = self.q.reshape(N_AGENTS, N_RULES, self.n_joint)
+        ag = np.arange(N_AGENTS)[None, :, None]
+        rules = np.arange(N_RULES)[None, None, :]
+        return flat[ag, rules, joint_idx]

@@ -1,0 +1,206 @@
+"""One training trial: B matches in sim.world.World, our team (team 0) run by the method.
+
+Every frame: the vision model reports each team's view; our five robots' wheel
+commands come from the C engine's batch skill entry point given the agents' current
+actions (the keeper is the engine's); the opponent is a scripted tier. Every K frames,
+in each match in play, a decision tick: state variables from the C engine's batch
+feature entry point (Eq 20-25) on the noisy vision, PNN posteriors (Eq 8), fuzzy
+Q-learning selection (Eq 12-16, 26), the TD update of the transition that ends here
+(Eq 17-19) with the rewards of the interval (Eq 27-33) assigned by Eq 35, and the PNN
+samples of that transition. A match outside play makes no decision; the reward of
+its frames joins the pending transition, which closes at the next decision in play.
+
+Known simplification: the ball velocity given to the engine's features is the true
+one in our frame (the batch entry point takes it as an input; on site the engine's
+ball filter estimates it from vision).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from host_trainer.assign import AssignWeights, active_player, assign_rewards, assignment_factors
+from host_trainer.config import TrainConfig
+from host_trainer.fql import FuzzyQ, Traces, q_value, td_delta
+from host_trainer.pnn import PNN, joint_states, states_from_joint
+from host_trainer.rewards import IntervalTracker, RewardWeights, individual_reward, team_reward
+from host_trainer.success import OWNER_US, EpisodeState
+
+STATE_PLAY = 1
+
+
+@dataclass
+class TrialStats:
+    """Numbers of one trial, summed over its B matches."""
+
+    matches: int = 0
+    wins: int = 0
+    draws: int = 0
+    goals_for: int = 0
+    goals_against: int = 0
+    possession_frames: list[int] = field(default_factory=lambda: [0, 0])
+    frames: int = 0
+    opponent_half_frames: int = 0
+    decisions: int = 0
+    reward_sum: float = 0.0
+    episodes: list[int] = field(default_factory=lambda: [0] * 6)
+    successes: list[int] = field(default_factory=lambda: [0] * 6)
+    pnn_correct: int = 0
+    pnn_predicted: int = 0
+    pnn_added: int = 0
+
+
+class Learner:
+    """The learning state of a run: q tables, PNN, and the weights of the method."""
+
+    def __init__(self, cfg: TrainConfig) -> None:
+        self.cfg = cfg
+        self.fq = FuzzyQ(cfg.n_joint_teammates, cfg.initial_q, cfg.selection, cfg.next_value)
+        self.fq.prune = cfg.rule_prune
+        self.pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
+                       cfg.pnn_loss_rate)
+        self.rw = RewardWeights(cfg.reward_score, cfg.reward_tau, cfg.reward_possession_ratio,
+                                cfg.reward_possession_change, cfg.reward_right_action)
+        self.aw = AssignWeights(cfg.w_role_active, cfg.w_role_helper, cfg.w_action_success,
+                                cfg.w_action_fail, cfg.w_possession, cfg.w_no_possession)
+
+    def posteriors(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """s (N, 4, 6) -> (joint states (N, 4, 24), posteriors (N, 4, 6))."""
+        x = joint_states(s)
+        return x, self.pnn.posteriors(x.reshape(-1, x.shape[-1])).reshape(*s.shape[:2], 6)
+
+    def preferred(self, x: np.ndarray, agents: np.ndarray) -> np.ndarray:
+        """The action Q now prefers (greedy) for stored joint states x (N, 24) of agents."""
+        s = states_from_joint(x, agents)
+        _, post = self.posteriors(s)
+        d = self.fq.decide(s, post, 1.0, None, greedy=True)
+        return d.actions[np.arange(agents.size), agents]
+
+
+def _team_view(world_xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
+    return world_xy * sign.reshape(-1, *([1] * (world_xy.ndim - 1)))
+
+
+def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int], lr: float,
+              temperature: float, rng: np.random.Generator) -> TrialStats:
+    """Play and learn one trial of `cfg.trial_seconds` in `cfg.matches` matches."""
+    from sim.config import SimConfig, VisionConfig
+    from sim.drive import DriveLimits
+    from sim.opponents import make_team
+    from sim.vision import VisionModel
+    from sim.world import World
+
+    cfg = learner.cfg
+    fq, pnn = learner.fq, learner.pnn
+    b = cfg.matches
+    sim_cfg = SimConfig()
+    world = World(sim_cfg, b, seeds[0])
+    eyes = VisionModel(VisionConfig(), b, seeds[1])
+    opp = make_team(opponent, limits=DriveLimits.from_config(sim_cfg), fps=sim_cfg.fps)
+    opp.reset(b, seeds[2])
+    tracker = IntervalTracker(b)
+    episodes = EpisodeState(b)
+    traces = Traces(b, fq.n_joint, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
+                    cfg.trace_kind)
+    stats = TrialStats(matches=b)
+    actions = np.zeros((b, 5), dtype=np.int64)
+    prev = np.zeros((b, 5, 2), dtype=np.int64)
+    pending = np.zeros((b, 4), dtype=bool)
+    r_acc = np.zeros((b, 4))
+    q_prev = np.zeros((b, 4))
+    x_prev = np.zeros((b, 4, 24))
+    a_prev = np.zeros((b, 4), dtype=np.int64)
+    last_active = np.zeros(b, dtype=np.int64)
+    frames = cfg.frames_per_trial
+    k = cfg.decision_frames
+
+    def truth() -> tuple[np.ndarray, ...]:
+        sign = world.team_sign(0)
+        return (_team_view(world.ball_pos, sign), _team_view(world.ball_vel, sign),
+                _team_view(world.robots[:, 0, :, :2], sign),
+                _team_view(world.robots[:, 1, :, :2], sign))
+
+    def tick(frame0: object, final: bool) -> None:
+        nonlocal last_active
+        ball, ball_v, ours, theirs = truth()
+        ev = tracker.take_evidence(ball, ball_v, ours, theirs)
+        running = episodes.action > 0
+        success = episodes.judge(ev) & running
+        holds = ((ev.owner_end == OWNER_US)[:, None]
+                 & (ev.last_ours_end[:, None] == np.arange(1, 5)[None, :]))
+        delta_k = assignment_factors(last_active, success, holds, learner.aw)
+        r = assign_rewards(team_reward(ev, learner.rw), individual_reward(ev, success,
+                                                                          learner.rw), delta_k)
+        r_acc[:] += np.where(pending, r, 0.0)
+        for a in range(6):
+            stats.successes[a] += int((success & (episodes.action == a + 1)).sum())
+        playing = np.asarray(frame0.game_state) == STATE_PLAY  # type: ignore[attr-defined]
+        decided = np.broadcast_to(playing[:, None] & (not final), (b, 4))
+        s = engine.batch_features(frame0.ball, ball_v, frame0.ours,  # type: ignore[attr-defined]
+                                  frame0.theirs)  # type: ignore[attr-defined]
+        x, post = learner.posteriors(s)
+        d = fq.decide(s, post, temperature, rng)
+        closing = pending & (decided | final)
+        # Eq 17 with V(s_t+1) of this tick, then Eq 18 on the traces of the past ticks
+        delta = np.where(closing, td_delta(r_acc, cfg.gamma, d.value, q_prev, lr), 0.0)
+        traces.apply(fq.q, delta)
+        if closing.any():
+            pnn.record_rewards(a_prev[closing], r_acc[closing])
+            stats.pnn_added += pnn.add(x_prev[closing], a_prev[closing],
+                                       np.nonzero(closing)[1], r_acc[closing],
+                                       cfg.pnn_add_threshold)
+            stats.reward_sum += float(r_acc[closing].sum())
+        pending[:] &= ~closing
+        r_acc[:] = np.where(closing, 0.0, r_acc)
+        if final:
+            return
+        traces.advance()
+        if decided.any():
+            before = (pnn.correct, pnn.predicted)
+            pnn.track(np.argmax(post, axis=-1)[decided] + 1, d.actions[decided])
+            stats.pnn_correct += pnn.correct - before[0]
+            stats.pnn_predicted += pnn.predicted - before[1]
+            pnn.count_actions(d.actions[decided])
+            mates = None if cfg.joint_action_source == "predicted" else fq.actual_index(d.actions)
+            idx = fq.joint_indices(d, mates)
+            q_now = q_value(d.alpha_bar, fq.q_selected(idx))  # Eq 16
+            traces.push(d.alpha_bar, idx, decided)
+            q_prev[:] = np.where(decided, q_now, q_prev)
+            x_prev[:] = np.where(decided[..., None], x, x_prev)
+            a_prev[:] = np.where(decided, d.actions, a_prev)
+            pending[:] |= decided
+            stats.decisions += int(decided.sum())
+        started = episodes.begin(d.actions, decided, ball[:, 0], tracker.owner)
+        episodes.stop(~decided)
+        for a in range(6):
+            stats.episodes[a] += int((started & (d.actions == a + 1)).sum())
+        actions[:, 1:5] = np.where(decided, d.actions, 0)
+        last_active = active_player(ball, ours)
+
+    frame0 = None
+    for f in range(frames):
+        frame0, frame1 = eyes.observe(world)
+        if f % k == 0:
+            tick(frame0, final=False)
+        _, ball_v, _, _ = truth()
+        wheels = engine.batch_skill_commands(  # type: ignore[attr-defined]
+            frame0.ball, ball_v, frame0.ours, frame0.theirs, actions, frame0.game_state, prev)
+        prev = wheels.astype(np.int64)
+        commands = np.stack((wheels.astype(np.float64), opp.act(frame1)), axis=1)
+        live = ~world.finished
+        info = world.step(commands)
+        sign = world.team_sign(0)
+        ball_team = _team_view(world.ball_pos, sign)
+        tracker.update(info.goals, info.ball_touch, info.situation_started, ball_team, live)
+        stats.frames += int(live.sum())
+        stats.opponent_half_frames += int(((ball_team[:, 0] > 0) & live).sum())
+    if frame0 is not None:
+        tick(eyes.observe(world)[0], final=True)
+    stats.goals_for = int(world.score[:, 0].sum())
+    stats.goals_against = int(world.score[:, 1].sum())
+    stats.wins = int((world.score[:, 0] > world.score[:, 1]).sum())
+    stats.draws = int((world.score[:, 0] == world.score[:, 1]).sum())
+    stats.possession_frames = [int(v) for v in tracker.ct.sum(axis=0)]
+    return stats

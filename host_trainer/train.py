@@ -1,0 +1,209 @@
+"""The training loop: trials, sharing, PNN relabelling, curriculum, metrics, checkpoints.
+
+`run_training(config, out_dir, resume=False)` writes into out_dir:
+- `config.json` - the run's TrainConfig;
+- `checkpoint.npz` - the learning state at the last trial boundary (host_trainer.checkpoint);
+- `metrics.csv`, `metrics.json` - one row per evaluation period (docs/training.md).
+
+Seeds: trial t's world, vision and opponent draw from SeedSequence([seed, t]); the
+action-selection generator runs across trials and is saved in the checkpoint, so a
+resumed run is bit-identical to an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state, save_checkpoint
+from host_trainer.config import TrainConfig
+from host_trainer.curriculum import Curriculum
+from host_trainer.rollout import Learner, TrialStats, run_trial
+from host_trainer.sharing import share_q, sharing_due
+
+ACTION_NAMES = ("shoot", "dribble", "pass", "intercept", "clear", "mark")
+CHECKPOINT = "checkpoint.npz"
+
+
+def trial_seeds(seed: int, trial: int) -> list[int]:
+    return [int(v) for v in np.random.SeedSequence([seed, trial]).generate_state(3)]
+
+
+def _sum_stats(total: dict[str, Any], s: TrialStats) -> None:
+    for key, value in asdict(s).items():
+        if isinstance(value, list):
+            total[key] = [a + b for a, b in zip(total.get(key, [0] * len(value)), value,
+                                                strict=True)]
+        else:
+            total[key] = total.get(key, 0) + value
+
+
+def metrics_row(period: dict[str, Any], trial: int, tier: str, lr: float, t: float,
+                trials_in_period: int) -> dict[str, Any]:
+    """One evaluation-period row from the summed trial stats."""
+    m = max(period.get("matches", 0), 1)
+    held = sum(period.get("possession_frames", [0, 0]))
+    row: dict[str, Any] = {
+        "trial": trial, "tier": tier, "trials": trials_in_period,
+        "matches": period.get("matches", 0),
+        "win_rate": period.get("wins", 0) / m,
+        "draw_rate": period.get("draws", 0) / m,
+        "goal_diff_per_match": (period.get("goals_for", 0) - period.get("goals_against", 0)) / m,
+        "goals_for": period.get("goals_for", 0), "goals_against": period.get("goals_against", 0),
+        "possession": period["possession_frames"][0] / held if held else 0.5,
+        "ball_in_opponent_half": period.get("opponent_half_frames", 0)
+        / max(period.get("frames", 0), 1),
+        "prediction_accuracy": (period.get("pnn_correct", 0) / period["pnn_predicted"]
+                                if period.get("pnn_predicted", 0) else float("nan")),
+        "mean_reward": period.get("reward_sum", 0.0) / max(period.get("decisions", 0), 1),
+        "decisions": period.get("decisions", 0), "pnn_added": period.get("pnn_added", 0),
+        "learning_rate": lr, "temperature": t,
+    }
+    for a, name in enumerate(ACTION_NAMES):
+        ep = period.get("episodes", [0] * 6)[a]
+        row[f"success_{name}"] = period.get("successes", [0] * 6)[a] / ep if ep else float("nan")
+        row[f"episodes_{name}"] = ep
+    return row
+
+
+def _atomic_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(text)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def write_metrics(out: Path, rows: list[dict[str, Any]]) -> None:
+    clean = [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in r.items()}
+             for r in rows]
+    _atomic_text(out / "metrics.json", json.dumps(clean, indent=1, sort_keys=True))
+    if rows:
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=sorted(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+        _atomic_text(out / "metrics.csv", buf.getvalue())
+
+
+class Trainer:
+    """A run's whole state; `step_trial` advances it by one trial."""
+
+    def __init__(self, cfg: TrainConfig, out_dir: str | Path) -> None:
+        import engine_c
+
+        self.cfg = cfg
+        self.out = Path(out_dir)
+        self.learner = Learner(cfg)
+        self.engine = engine_c.Engine()
+        self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([cfg.seed, 1 << 20])))
+        self.curriculum = Curriculum(list(cfg.curriculum), cfg.promote_win_rate,
+                                     cfg.promote_min_trials, cfg.final_tier_fraction, cfg.trials)
+        self.trial = 0
+        self.period: dict[str, Any] = {}
+        self.period_trials = 0
+        self.rows: list[dict[str, Any]] = []
+        self.last_tier = self.curriculum.opponent(0)
+
+    # --- state ----------------------------------------------------------------------
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"q": self.learner.fq.q, **self.learner.pnn.state_arrays()}
+
+    def save(self) -> None:
+        meta = {"config": self.cfg.to_dict(), "trial": self.trial, "rng": rng_state(self.rng),
+                "curriculum": self.curriculum.state(), "period": self.period,
+                "period_trials": self.period_trials,
+                "rows": json.loads(json.dumps(self.rows, allow_nan=True))}
+        save_checkpoint(self.out / CHECKPOINT, self.arrays(), meta)
+
+    def load(self) -> None:
+        arrays, meta = load_checkpoint(self.out / CHECKPOINT)
+        saved = TrainConfig.from_dict(meta["config"])
+        if saved.to_dict() != self.cfg.to_dict():
+            diff = sorted(k for k, v in self.cfg.to_dict().items() if saved.to_dict()[k] != v)
+            raise ValueError(f"checkpoint was written with another config (fields {diff})")
+        if arrays["q"].shape != self.learner.fq.q.shape:
+            raise ValueError(f"checkpoint q has shape {arrays['q'].shape}, "
+                             f"expected {self.learner.fq.q.shape}")
+        self.learner.fq.q[:] = arrays["q"]
+        self.learner.pnn.load_arrays(arrays)
+        self.rng = rng_from_state(meta["rng"])
+        self.curriculum.load_state(meta["curriculum"])
+        self.trial = int(meta["trial"])
+        self.period = meta["period"]
+        self.period_trials = int(meta["period_trials"])
+        self.rows = meta["rows"]
+
+    # --- loop -----------------------------------------------------------------------
+
+    def step_trial(self) -> TrialStats:
+        cfg = self.cfg
+        t = self.trial
+        tier = self.curriculum.opponent(t)
+        self.last_tier = tier
+        lr, temp = cfg.learning_rate(t), cfg.temperature(t)
+        stats = run_trial(self.learner, self.engine, tier, trial_seeds(cfg.seed, t), lr, temp,
+                          self.rng)
+        self.trial += 1
+        self.curriculum.trial_done()
+        _sum_stats(self.period, stats)
+        self.period_trials += 1
+        if sharing_due(self.trial, cfg.sharing_period):
+            share_q(self.learner.fq.q)  # Eq 34
+        if cfg.pnn_relabel_period and self.trial % cfg.pnn_relabel_period == 0:
+            self.learner.pnn.relabel(self.learner.preferred)
+        if self.trial % cfg.eval_period == 0 or self.trial == cfg.trials:
+            row = metrics_row(self.period, self.trial, tier, lr, temp, self.period_trials)
+            row["promoted"] = self.curriculum.evaluate(row["win_rate"])
+            self.rows.append(row)
+            self.period, self.period_trials = {}, 0
+            write_metrics(self.out, self.rows)
+        if self.trial % cfg.checkpoint_period == 0 or self.trial == cfg.trials:
+            self.save()
+        return stats
+
+
+def run_training(config: TrainConfig, out_dir: str | Path, resume: bool = False,
+                 progress: bool = True, stop_after: int | None = None) -> Trainer:
+    """Train into out_dir (see the module docstring). `resume` continues from the
+    checkpoint there; without it an existing checkpoint is refused. `stop_after` ends
+    the call after that many trials (the run can be resumed)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    trainer = Trainer(config, out)
+    has_ckpt = (out / CHECKPOINT).exists()
+    if resume and has_ckpt:
+        trainer.load()
+    elif has_ckpt:
+        raise ValueError(f"{out} already holds a checkpoint; pass resume=True (--resume) to "
+                         "continue it, or choose another output directory")
+    _atomic_text(out / "config.json", json.dumps(config.to_dict(), indent=1))
+    todo = config.trials - trainer.trial
+    if stop_after is not None:
+        todo = min(todo, stop_after)
+    if not progress:
+        for _ in range(todo):
+            trainer.step_trial()
+        return trainer
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    with Progress(TextColumn("[bold]train"), BarColumn(), MofNCompleteColumn(),
+                  TextColumn("{task.fields[info]}"), TimeElapsedColumn()) as bar:
+        task = bar.add_task("train", total=config.trials, completed=trainer.trial, info="")
+        for _ in range(todo):
+            stats = trainer.step_trial()
+            acc = (stats.pnn_correct / stats.pnn_predicted) if stats.pnn_predicted else 0.0
+            bar.update(task, completed=trainer.trial,
+                       info=f"tier {trainer.last_tier}  win {stats.wins}/{stats.matches}  "
+                            f"goals {stats.goals_for}:{stats.goals_against}  pred {acc:.0%}")
+    return trainer

@@ -1,0 +1,246 @@
+"""Each equation of the trainer against a hand-computed case."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from host_trainer import fql
+from host_trainer.assign import AssignWeights, assign_rewards, assignment_factors
+from host_trainer.rewards import (
+    IntervalTracker,
+    RewardWeights,
+    distance_reward,
+    individual_reward,
+    possession_change_reward,
+    possession_ratio_reward,
+    score_reward,
+    team_reward,
+)
+from host_trainer.sharing import share_q, sharing_due
+from host_trainer.success import OWNER_THEM, OWNER_US, EpisodeState, Evidence, on_target
+
+MF = (np.full((6, 3), 0.25), np.full((6, 3), 2.0), np.tile([0.0, 0.5, 1.0], (6, 1)), 0.0)
+
+
+def test_bell_membership_hand_values() -> None:
+    # x = 0.25: |0.25-0|/0.25 = 1 -> 1/(1+1) = 0.5; M the same; B: u = 3 -> 1/(1+81)
+    mu = fql.bell_memberships(np.full(6, 0.25), *MF[:3])
+    assert mu[0] == pytest.approx([0.5, 0.5, 1 / 82])
+
+
+def test_rule_strengths_product_and_normalisation() -> None:
+    mu = np.zeros((6, 3))
+    mu[:, 0] = 1.0
+    mu[0] = [0.0, 0.25, 0.75]  # s1 splits over M and B, everything else is S
+    bar = fql.rule_strengths(mu)
+    # rule index t1*243: M -> 243, B -> 486; strengths 0.25 and 0.75 of total 1
+    assert bar[243] == pytest.approx(0.25) and bar[486] == pytest.approx(0.75)
+    assert bar.sum() == pytest.approx(1.0)
+    mu2 = mu.copy()
+    mu2[5] = [0.0, 0.0, 1.0]  # t6 = B -> +2
+    assert fql.rule_strengths(mu2)[488] == pytest.approx(0.75)
+
+
+def test_rule_strengths_all_pruned_falls_back_to_winner() -> None:
+    mu = np.full((6, 3), 0.1)
+    mu[2] = [0.1, 0.3, 0.2]
+    bar = fql.rule_strengths(mu, prune=0.5)
+    assert bar[27] == 1.0 and bar.sum() == 1.0  # t3 = M, first max elsewhere (S)
+
+
+def test_eq12_13_marginalisation_hand_case() -> None:
+    # one teammate: q(j, a, a2); P(a2) = [0.5, 0.5, 0, 0, 0, 0]
+    q = np.zeros((729, 6, 6))
+    q[0, 2, 0], q[0, 2, 1] = 4.0, 2.0
+    w = fql.teammate_weights(np.array([[[0.5, 0.5, 0, 0, 0, 0]]]))
+    qm = fql.marginal_q(q, w)
+    assert qm[0, 0, 2] == pytest.approx(3.0)  # Eq 13: 0.5*4 + 0.5*2
+    # two teammates: weights are products, teammate 1 most significant
+    p = np.zeros((1, 2, 6))
+    p[0, 0, 1], p[0, 0, 2], p[0, 1, 4] = 0.25, 0.75, 1.0
+    w2 = fql.teammate_weights(p)
+    assert w2[0, 1 * 6 + 4] == pytest.approx(0.25) and w2[0, 2 * 6 + 4] == pytest.approx(0.75)
+
+
+def test_eq14_boltzmann_hand_case() -> None:
+    p = fql.boltzmann(np.array([0.0, math.log(3.0), 0, 0, 0, 0]), 1.0)
+    assert p[1] == pytest.approx(3 / 8) and p[0] == pytest.approx(1 / 8)
+    assert fql.boltzmann(np.array([0.0, 2 * math.log(3.0)]), 2.0)[1] == pytest.approx(0.75)
+    with pytest.raises(ValueError, match="temperature"):
+        fql.boltzmann(np.zeros(6), 0.0)
+
+
+def test_eq15_16_26_hand_case() -> None:
+    bar = np.zeros(729)
+    bar[3], bar[7] = 0.75, 0.25
+    acts = np.ones(729)
+    acts[3], acts[7] = 2.0, 4.0
+    a_bar = fql.inferred_action(bar, acts)
+    assert a_bar == pytest.approx(2.5)  # Eq 15: 0.75*2 + 0.25*4
+    assert fql.nearest_action(np.array([2.5, 2.51, 0.2, 9.0]))[0] == 2  # tie to the lower
+    assert list(fql.nearest_action(np.array([2.5, 2.51, 0.2, 9.0]))) == [2, 3, 1, 6]  # Eq 26
+    qsel = np.zeros(729)
+    qsel[3], qsel[7] = 2.0, -4.0
+    assert fql.q_value(bar, qsel) == pytest.approx(0.5)  # Eq 16
+
+
+def test_qmax_and_state_values() -> None:
+    bar = np.zeros(729)
+    bar[0], bar[1] = 0.5, 0.5
+    qm = np.zeros((729, 6))
+    qm[0] = [1, 3, 0, 0, 0, 0]
+    qm[1] = [5, 0, 0, 0, 0, 0]
+    assert fql.qmax_action(bar, qm) == 1  # aggregates 3 vs 1.5
+    assert fql.state_value(bar, qm, None) == pytest.approx(0.5 * 3 + 0.5 * 5)  # Eq 1 max
+    probs = np.zeros((729, 6))
+    probs[:, 0] = 1.0
+    assert fql.state_value(bar, qm, probs) == pytest.approx(0.5 * 1 + 0.5 * 5)  # Eq 2-3
+
+
+def test_eq17_td_delta_hand_case() -> None:
+    assert fql.td_delta(np.array(1.0), 0.9, np.array(2.0), np.array(0.5), 0.1) == pytest.approx(
+        0.1 * (1.0 + 1.8 - 0.5))
+
+
+def _one_rule(rule: int, strength: float = 1.0) -> np.ndarray:
+    bar = np.zeros((1, 4, 729))
+    bar[0, 0, rule] = strength
+    return bar
+
+
+@pytest.mark.parametrize("kind", ["accumulating", "replacing"])
+def test_eq18_19_traces_hand_case(kind: str) -> None:
+    gamma, lam = 0.5, 0.8  # gamma*lambda = 0.4
+    tr = fql.Traces(1, 6, gamma, lam, 1e-6, kind)
+    q = np.zeros((4, 729, 6, 1))
+    decided = np.array([[True, False, False, False]])
+    idx = np.zeros((1, 4, 729), dtype=np.int64)
+    idx[0, 0, 5] = 2
+    tr.push(_one_rule(5, 0.5), idx, decided)  # tick 0: e(5, 2) = 0.5
+    tr.advance()
+    tr.push(_one_rule(5, 0.5), idx, decided)  # tick 1: same rule, same action again
+    tr.apply(q, np.array([[1.0, 9.0, 9.0, 9.0]]))
+    expected = 0.4 * 0.5 + 0.5 if kind == "accumulating" else 0.5  # Eq 19 / replacing
+    assert q[0, 5, 2, 0] == pytest.approx(expected)  # Eq 18: Delta Q * e
+    assert np.count_nonzero(q) == 1  # agents that did not decide get nothing
+
+
+def test_traces_lambda_zero_is_plain_eq18() -> None:
+    tr = fql.Traces(1, 6, 0.9, 0.0, 0.01, "accumulating")
+    assert tr.horizon == 1
+    q = np.zeros((4, 729, 6, 1))
+    idx = np.ones((1, 4, 729), dtype=np.int64)
+    tr.push(_one_rule(9, 0.3), idx, np.ones((1, 4), dtype=bool))
+    tr.apply(q, np.full((1, 4), 2.0))
+    assert q[0, 9, 1, 0] == pytest.approx(0.6)  # Delta Q * alpha_bar_j * 1
+
+
+def test_fuzzyq_joint_index_layout_matches_engine() -> None:
+    f = fql.FuzzyQ(n_joint_teammates=2, memberships=MF)
+    acts = np.array([[1, 2, 3, 4]])
+    idx = f.actual_index(acts)
+    # agent 0's first two mates are agents 1, 2 (actions 2, 3): (2-1)*6 + (3-1) = 8
+    assert idx[0, 0] == 8 and idx[0, 3] == (1 - 1) * 6 + (2 - 1)
+
+
+def test_fuzzyq_greedy_decision_follows_q() -> None:
+    f = fql.FuzzyQ(n_joint_teammates=1, memberships=MF)
+    s = np.zeros((1, 4, 6))
+    post = np.full((1, 4, 6), 1 / 6)
+    f.q[:, 0, 4, :] = 1.0  # rule 0 (all S) prefers clear; the other fired rules say shoot
+    d = f.decide(s, post, 1.0, None, greedy=True)
+    # Eq 15: alpha_bar_0 = 0.694 -> 0.694*5 + 0.306*1 = 3.78 -> Eq 26 gives 4
+    assert d.alpha_bar[0, 0, 0] == pytest.approx(0.6942, abs=1e-4)
+    assert (d.actions == 4).all()
+    fq = fql.FuzzyQ(n_joint_teammates=1, selection="qmax", memberships=MF)
+    fq.q[:] = f.q
+    assert (fq.decide(s, post, 1.0, None, greedy=True).actions == 5).all()
+
+
+def test_eq34_sharing() -> None:
+    q = np.arange(8.0).reshape(4, 2)
+    share_q(q)
+    assert np.allclose(q, [[3.0, 4.0]] * 4)
+    assert sharing_due(10, 5) and not sharing_due(11, 5) and not sharing_due(10, 0)
+
+
+def _evidence(**kw: object) -> Evidence:
+    b = 1
+    base = dict(goals_for=np.zeros(b, int), goals_against=np.zeros(b, int),
+                touched=np.zeros((b, 5), bool), opponent_touched=np.zeros((b, 5), bool),
+                pass_from=np.zeros((b, 5), bool), owner_start=np.array([-1]),
+                owner_end=np.array([-1]), last_ours_start=np.array([-1]),
+                last_ours_end=np.array([-1]), ball_end=np.zeros((b, 2)),
+                ball_vel_end=np.zeros((b, 2)), ours_end=np.zeros((b, 5, 2)),
+                theirs_end=np.full((b, 5, 2), 500.0), possession_share_start=np.array([0.5]),
+                possession_share_end=np.array([0.5]), mean_goal_distance_diff=np.zeros(b))
+    base.update(kw)
+    return Evidence(**base)  # type: ignore[arg-type]
+
+
+def test_eq27_to_33_hand_case() -> None:
+    w = RewardWeights()
+    ev = _evidence(goals_for=np.array([1]), goals_against=np.array([0]),
+                   mean_goal_distance_diff=np.array([500.0]),
+                   possession_share_start=np.array([0.4]), possession_share_end=np.array([0.5]),
+                   owner_start=np.array([OWNER_THEM]), owner_end=np.array([OWNER_US]),
+                   last_ours_end=np.array([2]))
+    assert score_reward(ev, w)[0] == 10.0  # Eq 27
+    assert distance_reward(ev, w)[0] == pytest.approx(0.5)  # Eq 28: 0.001 * 500
+    assert possession_ratio_reward(ev, w)[0] == 3.0  # Eq 29
+    assert list(possession_change_reward(ev, w)[0]) == [0, 4, 0, 0]  # Eq 30, robot 2 = agent 1
+    assert team_reward(ev, w)[0] == pytest.approx(13.5)  # Eq 32
+    success = np.array([[True, False, False, False]])
+    assert list(individual_reward(ev, success, w)[0]) == [2, 4, 0, 0]  # Eq 31, 33
+    lost = _evidence(owner_start=np.array([OWNER_US]), owner_end=np.array([OWNER_THEM]),
+                     last_ours_start=np.array([4]))
+    assert list(possession_change_reward(lost, w)[0]) == [0, 0, 0, -4]
+    assert possession_ratio_reward(lost, w)[0] == -3.0  # unchanged ratio: "others"
+
+
+def test_eq35_assignment_hand_case() -> None:
+    w = AssignWeights()  # active 2 / helper 1, success +1, possession +1
+    delta = assignment_factors(np.array([0]), np.array([[True, False, False, False]]),
+                               np.array([[True, False, False, False]]), w)
+    assert list(delta[0]) == [4.0, 1.0, 1.0, 1.0]
+    r = assign_rewards(np.array([14.0]), np.array([[1.0, 0, 0, -1.0]]), delta)
+    assert list(r[0]) == pytest.approx([8.0 + 1.0, 2.0, 2.0, 2.0 - 1.0])  # 14 * delta / 7
+    with pytest.raises(ValueError, match="delta"):
+        assign_rewards(np.array([1.0]), np.zeros((1, 4)), np.zeros((1, 4)))
+
+
+def test_tracker_pass_possession_and_distance() -> None:
+    t = IntervalTracker(1)
+    touch = np.zeros((1, 2, 5), bool)
+    touch[0, 0, 1] = True
+    nothing = np.zeros(1, bool)
+    live = np.ones(1, bool)
+    ball = np.array([[0.0, 0.0]])
+    t.update(np.zeros((1, 2), int), touch, nothing, ball, live)
+    touch2 = np.zeros((1, 2, 5), bool)
+    touch2[0, 0, 3] = True
+    t.update(np.zeros((1, 2), int), touch2, nothing, np.array([[1100.0, 0.0]]), live)
+    ev = t.take_evidence(ball, np.zeros((1, 2)), np.zeros((1, 5, 2)), np.zeros((1, 5, 2)))
+    assert ev.pass_from[0, 1] and ev.pass_from.sum() == 1  # robot 1 -> robot 3
+    assert ev.owner_end[0] == OWNER_US and ev.last_ours_end[0] == 3
+    # frame 1: d_home - d_opp = 0; frame 2: 2200 - 0 -> mean 1100
+    assert ev.mean_goal_distance_diff[0] == pytest.approx(1100.0)
+    assert ev.possession_share_end[0] == 1.0
+
+
+def test_success_criteria() -> None:
+    ep = EpisodeState(1)
+    ep.begin(np.array([[1, 5, 3, 4]]), np.ones((1, 4), bool), np.array([-300.0]),
+             np.array([OWNER_THEM]))
+    touched = np.zeros((1, 5), bool)
+    touched[0, 1] = touched[0, 2] = True  # agents 0 (shoot), 1 (clear)
+    ev = _evidence(touched=touched, ball_end=np.array([[100.0, 0.0]]),
+                   ball_vel_end=np.array([[1000.0, 50.0]]), owner_end=np.array([OWNER_US]))
+    ok = ep.judge(ev)
+    assert list(ok[0]) == [True, True, False, False]  # intercept: agent 3 never touched
+    assert not ep.judge(ev).any()  # an episode succeeds once
+    assert on_target(np.array([[0.0, 0.0]]), np.array([[1000.0, 100.0]]))[0]
+    assert not on_target(np.array([[0.0, 0.0]]), np.array([[1000.0, 300.0]]))[0]
