@@ -17,6 +17,7 @@ loopback a closed port is refused at once.
 from __future__ import annotations
 
 import enum
+import queue
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -165,7 +166,9 @@ class SerialTransport:
             return False
         try:
             written = self._port.write(data)
-        except serial.SerialTimeoutException:
+        except (serial.SerialTimeoutException, queue.Full):
+            # loop:// signals a full buffer past write_timeout with queue.Full, not
+            # SerialTimeoutException: the same slow link for the frame loop.
             self.stats.write_timeouts += 1
             self._timeouts_in_row += 1
             if self._timeouts_in_row >= self.timeouts_before_down:
