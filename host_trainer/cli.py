@@ -12,7 +12,12 @@ def register(commands: Any, bench: Any) -> None:
     p.add_argument("--out", required=True, help="run directory (checkpoint, metrics)")
     p.add_argument("--resume", action="store_true", help="continue the checkpoint in --out")
     p.add_argument("--no-progress", action="store_true", help="no live progress bar")
+    p.add_argument("--ray", metavar="ADDRESS", default=None,
+                   help="run the workers on a Ray cluster (ray.init address: auto, "
+                        "ray://host:10001, local); needs the 'cluster' extra")
     p.set_defaults(func=_train)
+    _register_bench_train(bench)
+    _register_export_eval(commands)
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -23,12 +28,132 @@ def _train(args: argparse.Namespace) -> int:
 
     try:
         cfg = TrainConfig.from_toml(args.config)
-        trainer = run_training(cfg, args.out, resume=args.resume, progress=not args.no_progress)
-    except ValueError as err:
+        trainer = run_training(cfg, args.out, resume=args.resume, progress=not args.no_progress,
+                               ray_address=args.ray)
+    except (ValueError, RuntimeError) as err:
         print(f"mirosot train: {err}", file=sys.stderr)
         return 2
     last = trainer.rows[-1] if trainer.rows else {}
     print(f"trained {trainer.trial} trials into {args.out}; last period: "
           f"win rate {last.get('win_rate', float('nan')):.2f}, "
           f"prediction accuracy {last.get('prediction_accuracy', float('nan'))}")
+    return 0
+
+
+# --- export, eval, report (host_trainer/export.py, evaluate.py, report.py) ---------------
+
+def _register_export_eval(commands: Any) -> None:
+    ex = commands.add_parser("export", help="write a run's learned tables for the engine")
+    ex.add_argument("run", help="run directory (its checkpoint.npz)")
+    ex.add_argument("--out", required=True, help="table file to write (e.g. team.bin)")
+    ex.add_argument("--compact", action="store_true", help="greedy consequents, no q values")
+    ex.add_argument("--c-source", metavar="FILE.c", help="also write the bytes as C (and .h)")
+    ex.add_argument("--raw-q", action="store_true",
+                    help="q values unscaled (default: scaled to max |q| = 8192, same decisions)")
+    ex.set_defaults(func=_export)
+    ev = commands.add_parser("eval", help="play full matches with the C engine vs the tiers")
+    ev.add_argument("--tables", default="default", help="table file, or 'default'")
+    ev.add_argument("--opponent", default="all", help="tier1..tier4 or all")
+    ev.add_argument("--matches", type=int, default=20, help="matches per opponent")
+    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--seconds", type=float, default=None,
+                    help="match seconds (default: the full 2 x 5 min)")
+    ev.add_argument("--json", action="store_true", help="print one JSON object")
+    ev.add_argument("--quantize-report", metavar="FILE.json",
+                    help="also write the float-vs-fixed decision report of these matches")
+    ev.set_defaults(func=_eval)
+    rp = commands.add_parser("report", help="a run's report: Table 1, Fig. 7-11, a replay")
+    rp.add_argument("run", help="run directory")
+    rp.add_argument("--out", required=True, help="report directory")
+    rp.add_argument("--matches", type=int, default=4, help="evaluation matches per tier")
+    rp.add_argument("--seconds", type=float, default=None, help="match seconds (default full)")
+    rp.add_argument("--seed", type=int, default=0)
+    rp.set_defaults(func=_report)
+
+
+def _export(args: argparse.Namespace) -> int:
+    import json
+    import sys
+    from pathlib import Path
+
+    from engine_c.tables import TableError
+    from host_trainer.export import atomic_write, export_tables, write_c_source
+
+    try:
+        data, summary = export_tables(args.run, compact=args.compact,
+                                      scale_q=not args.raw_q)
+        atomic_write(Path(args.out), data)
+        if args.c_source:
+            c_path, h_path = write_c_source(data, args.c_source)
+            summary["c_source"] = [str(c_path), str(h_path)]
+    except (ValueError, TableError, OSError) as err:
+        print(f"mirosot export: {err}", file=sys.stderr)
+        return 2
+    summary["out"] = args.out
+    print(json.dumps(summary, sort_keys=True))
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    import sys
+
+    from engine_c.tables import TableError
+    from host_trainer.evaluate import main_eval
+
+    try:
+        return main_eval(args)
+    except (ValueError, TableError, OSError) as err:
+        print(f"mirosot eval: {err}", file=sys.stderr)
+        return 2
+
+
+def _report(args: argparse.Namespace) -> int:
+    import sys
+
+    from engine_c.tables import TableError
+    from host_trainer.report import write_report
+
+    try:
+        path = write_report(args.run, args.out, matches=args.matches, seconds=args.seconds,
+                            seed=args.seed)
+    except (ValueError, TableError, OSError) as err:
+        print(f"mirosot report: {err}", file=sys.stderr)
+        return 2
+    print(f"report written to {path}")
+    return 0
+
+
+# --- bench train (host_trainer/bench.py) ---------------------------------------------------
+
+def _register_bench_train(bench: Any) -> None:
+    b = bench.add_parser("train", help="training throughput (decision steps/s), 1 vs 2 workers")
+    b.add_argument("--json", action="store_true", help="print one JSON object only")
+    b.add_argument("--quick", action="store_true", help="one short block (a smoke run)")
+    b.add_argument("--blocks", type=int, default=3, help="timed blocks per worker count")
+    b.add_argument("--matches", type=int, default=None, help="batch size (default 16)")
+    b.add_argument("--record", metavar="DIR", help="also write DIR/train.json and DIR/train.md")
+    b.set_defaults(func=_bench_train)
+
+
+def _bench_train(args: argparse.Namespace) -> int:
+    import json
+    import sys
+    from pathlib import Path
+
+    from host_trainer.bench import markdown, run
+
+    try:
+        result = run(blocks=args.blocks, quick=args.quick, matches=args.matches)
+    except (ValueError, RuntimeError) as err:
+        print(f"mirosot bench train: {err}", file=sys.stderr)
+        return 2
+    if args.record:
+        out = Path(args.record)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "train.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
+        (out / "train.md").write_text(markdown(result))
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+    else:
+        print(markdown(result))
     return 0

@@ -108,8 +108,10 @@ class TrainConfig:
     """Trials per evaluation period (metrics rows, promotion checks)."""
     checkpoint_period: int = 5
     """A checkpoint every this many trials (and at the end)."""
-    workers: int = 1
-    """Rollout workers; this build runs one process (see docs/training.md)."""
+    workers: int = 0
+    """Rollout worker processes: 0 = every local core (os.cpu_count(), at most `matches`;
+    on Ray the cluster's CPUs), 1 = this process only; each plays its share of the matches
+    and the workers synchronise at policy sharing (host_trainer/parallel.py)."""
 
     def __post_init__(self) -> None:
         try:
@@ -123,7 +125,7 @@ class TrainConfig:
                 "pnn_max_per_class": (1, 64), "pnn_relabel_period": (0, None),
                 "sharing_period": (0, None), "promote_min_trials": (0, None),
                 "eval_period": (1, None), "checkpoint_period": (1, None),
-                "workers": (1, 1)}  # fmt: skip
+                "workers": (0, 4096)}  # fmt: skip
         for name, (low, high) in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):
@@ -166,6 +168,9 @@ class TrainConfig:
                 or any(t not in TIERS for t in self.curriculum)):
             raise ValueError(f"curriculum must be a non-empty list of {TIERS}, "
                              f"got {self.curriculum!r}")
+        if self.workers > self.matches:
+            raise ValueError(f"workers must be <= matches ({self.matches}): every worker plays "
+                             f"at least one match, got {self.workers}")
         if self.w_role_helper <= 0.0:
             raise ValueError("w_role_helper must be > 0 so that sum(delta) of Eq 35 is > 0")
 

@@ -172,21 +172,54 @@ class Trainer:
             self.save()
         return stats
 
+    def close(self) -> None:
+        """Release the run's resources (worker processes of a parallel run)."""
+
+
+def make_trainer(config: TrainConfig, out: Path, ray_address: str | None = None) -> Trainer:
+    """The single-process Trainer when the run resolves to one local worker, else a
+    ParallelTrainer over worker processes or, with `ray_address`, Ray actors."""
+    from host_trainer.parallel import resolve_workers
+
+    if ray_address is not None:
+        from host_trainer.parallel import ParallelTrainer
+        from host_trainer.ray_backend import RayPool
+
+        return ParallelTrainer(config, out, RayPool(config, ray_address))
+    workers = resolve_workers(config.workers, config.matches)
+    if workers == 1:
+        return Trainer(config, out)
+    from host_trainer.parallel import ParallelTrainer, ProcessPool
+
+    return ParallelTrainer(config, out, ProcessPool(config, workers))
+
 
 def run_training(config: TrainConfig, out_dir: str | Path, resume: bool = False,
-                 progress: bool = True, stop_after: int | None = None) -> Trainer:
+                 progress: bool = True, stop_after: int | None = None,
+                 ray_address: str | None = None) -> Trainer:
     """Train into out_dir (see the module docstring). `resume` continues from the
     checkpoint there; without it an existing checkpoint is refused. `stop_after` ends
-    the call after that many trials (the run can be resumed)."""
+    the call after that many trials (the run can be resumed). `config.workers` rollout
+    workers on this machine, or Ray actors on the cluster at `ray_address`
+    (host_trainer/parallel.py, ray_backend.py)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    trainer = Trainer(config, out)
     has_ckpt = (out / CHECKPOINT).exists()
-    if resume and has_ckpt:
-        trainer.load()
-    elif has_ckpt:
+    if has_ckpt and not resume:
         raise ValueError(f"{out} already holds a checkpoint; pass resume=True (--resume) to "
                          "continue it, or choose another output directory")
+    trainer = make_trainer(config, out, ray_address)
+    try:
+        if resume and has_ckpt:
+            trainer.load()
+        _train_loop(trainer, config, out, progress, stop_after)
+    finally:
+        trainer.close()
+    return trainer
+
+
+def _train_loop(trainer: Trainer, config: TrainConfig, out: Path, progress: bool,
+                stop_after: int | None) -> None:
     _atomic_text(out / "config.json", json.dumps(config.to_dict(), indent=1))
     todo = config.trials - trainer.trial
     if stop_after is not None:
@@ -194,7 +227,7 @@ def run_training(config: TrainConfig, out_dir: str | Path, resume: bool = False,
     if not progress:
         for _ in range(todo):
             trainer.step_trial()
-        return trainer
+        return
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     with Progress(TextColumn("[bold]train"), BarColumn(), MofNCompleteColumn(),
@@ -206,4 +239,3 @@ def run_training(config: TrainConfig, out_dir: str | Path, resume: bool = False,
             bar.update(task, completed=trainer.trial,
                        info=f"tier {trainer.last_tier}  win {stats.wins}/{stats.matches}  "
                             f"goals {stats.goals_for}:{stats.goals_against}  pred {acc:.0%}")
-    return trainer

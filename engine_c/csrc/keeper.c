@@ -1,0 +1,50 @@
+/* Goalkeeper; see keeper.h. */
+#include "keeper.h"
+
+#include "geom.h"
+
+static int32_t ball_in_goal_area(q16_t bx, q16_t by)
+{
+    return bx <= q16_add(-MIROSOT_HALF_LENGTH, MIROSOT_GOAL_AREA_DEPTH)
+           && q16_abs(by) <= MIROSOT_GOAL_AREA_HALF_WIDTH;
+}
+
+void mirosot_keeper_target(const mirosot_world_t *w, mirosot_target_t *t)
+{
+    const q16_t *v = w->sp->v;
+    const mirosot_ball_t *b = w->ball;
+    q16_t speed = q16_hypot(b->vx, b->vy), y_star = b->y, cx, ux, uy, r;
+    q16_t ylim = v[MIROSOT_SKILL_KEEPER_Y_LIMIT];
+    if (ball_in_goal_area(b->x, b->y) && speed < w->fp->rest_speed) {
+        q16_t ax, ay;
+        geom_unit(q16_add(b->x, MIROSOT_HALF_LENGTH), b->y, &ux, &uy);
+        ax = q16_add(b->x, q16_mul(v[MIROSOT_SKILL_CLEAR_REACH], ux));
+        ay = q16_add(b->y, q16_mul(v[MIROSOT_SKILL_CLEAR_REACH], uy));
+        mirosot_kick_target(w, &w->frame->ours[0], ax, ay, v[MIROSOT_SKILL_KEEPER_CLEAR_SPEED], t);
+        return;
+    }
+    if (b->vx < 0 && speed >= w->fp->rest_speed) {
+        /* crossing of x = -L along the ball's path: y + vy * (-L - x) / vx */
+        q16_t time = q16_div(q16_sub(-MIROSOT_HALF_LENGTH, b->x), b->vx);
+        y_star = q16_add(b->y, q16_mul(b->vy, time));
+    }
+    y_star = q16_clamp(y_star, q16_neg(ylim), ylim);
+    cx = q16_sub(-MIROSOT_HALF_LENGTH, v[MIROSOT_SKILL_KEEPER_ARC_BACK]);
+    geom_unit(v[MIROSOT_SKILL_KEEPER_ARC_BACK], y_star, &ux, &uy);
+    r = v[MIROSOT_SKILL_KEEPER_ARC_RADIUS];
+    t->x = q16_add(cx, q16_mul(r, ux));
+    t->y = q16_mul(r, uy);
+    t->heading = Q16_HALF_PI;
+    t->use_heading = 1;
+    t->speed = v[MIROSOT_SKILL_KEEPER_SPEED];
+}
+
+void mirosot_keeper_wheels(const mirosot_world_t *w, q16_t wheels[2])
+{
+    mirosot_target_t t;
+    wheels[0] = 0;
+    wheels[1] = 0;
+    if (!w->frame->ours[0].seen) return;
+    mirosot_keeper_target(w, &t);
+    mirosot_motion_drive(&w->sp->motion, &w->frame->ours[0], &t, wheels);
+}

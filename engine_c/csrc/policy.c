@@ -1,0 +1,126 @@
+/* Per-rule action choice with teammates marginalised (Eq 12-13) and the
+ * team-level selection (Eq 15 + 26, or q-max); see policy.h. */
+#include "policy.h"
+
+#include <string.h>
+
+/* Little-endian int32 read, as mirosot_rd_i32le but inlined in the hot loop; on a
+ * little-endian host a memcpy (one load) gives the same value. */
+static int32_t rd_i32(const uint8_t *p)
+{
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    int32_t v;
+    memcpy(&v, p, sizeof v);
+    return v;
+#else
+    uint32_t u = (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16)
+                 | ((uint32_t)p[3] << 24);
+    return u > 0x7FFFFFFFu ? -(int32_t)(~u) - 1 : (int32_t)u; /* two's complement without UB */
+#endif
+}
+
+/* int64 Q32 -> Q16, half away from zero, saturating */
+static q16_t round_q32(int64_t acc)
+{
+    const int64_t half = INT64_C(1) << 15;
+    return q16_sat(acc >= 0 ? (acc + half) >> 16 : -((-acc + half) >> 16));
+}
+
+/* W over the 6^m teammate joint actions, teammate 1 most significant
+ * (the order of docs/tables.md). posteriors holds m rows of 6. */
+int32_t mirosot_policy_weights(const q16_t *posteriors, int32_t m, q16_t *weights)
+{
+    int32_t n = 1, i, k, a;
+    weights[0] = Q16_ONE;
+    if (m < 0) m = 0;
+    if (m > MIROSOT_MAX_JOINT_TEAMMATES) m = MIROSOT_MAX_JOINT_TEAMMATES;
+    for (i = 0; i < m; i++) {
+        /* expand in place from the back so each old entry is read before it is overwritten */
+        for (k = n - 1; k >= 0; k--) {
+            q16_t wk = weights[k];
+            for (a = MIROSOT_N_ACTIONS - 1; a >= 0; a--)
+                weights[k * MIROSOT_N_ACTIONS + a] = q16_mul(wk, posteriors[i * MIROSOT_N_ACTIONS + a]);
+        }
+        n *= MIROSOT_N_ACTIONS;
+    }
+    return n;
+}
+
+/* Eq 13 for one rule: q_out[a1 - 1] = sum_k W[k] q(rule, (a1 - 1) * 6^m + k) */
+void mirosot_policy_rule_q(const mirosot_tables_t *t, int32_t rule, const q16_t *weights,
+                           int32_t n_weights, q16_t q_out[6])
+{
+    const uint8_t *base = t->bytes + t->q_offset + 4u * (uint32_t)rule * (uint32_t)t->n_joint;
+    int32_t a, k;
+    for (a = 0; a < MIROSOT_N_ACTIONS; a++) {
+        const uint8_t *p = base + 4u * (uint32_t)(a * n_weights);
+        /* |W| <= 1, |q| < 2^31, 216 terms: every partial sum < 2^55, exact, so the
+         * four interleaved accumulators (for instruction-level parallelism) give the
+         * same total as one */
+        int64_t acc0 = 0, acc1 = 0, acc2 = 0, acc3 = 0;
+        for (k = 0; k + 4 <= n_weights; k += 4) {
+            acc0 += (int64_t)weights[k] * rd_i32(p + 4 * k);
+            acc1 += (int64_t)weights[k + 1] * rd_i32(p + 4 * k + 4);
+            acc2 += (int64_t)weights[k + 2] * rd_i32(p + 4 * k + 8);
+            acc3 += (int64_t)weights[k + 3] * rd_i32(p + 4 * k + 12);
+        }
+        for (; k < n_weights; k++) acc0 += (int64_t)weights[k] * rd_i32(p + 4 * k);
+        q_out[a] = round_q32(acc0 + acc1 + acc2 + acc3);
+    }
+}
+
+/* Eq 13 over the non-zero weights only: the same exact sum as mirosot_policy_rule_q */
+void mirosot_policy_rule_q_sparse(const mirosot_tables_t *t, int32_t rule, const int32_t *index,
+                                  const q16_t *weights, int32_t n_nonzero, int32_t n_weights,
+                                  q16_t q_out[6])
+{
+    const uint8_t *base = t->bytes + t->q_offset + 4u * (uint32_t)rule * (uint32_t)t->n_joint;
+    int32_t a, k;
+    for (a = 0; a < MIROSOT_N_ACTIONS; a++) {
+        const uint8_t *p = base + 4u * (uint32_t)(a * n_weights);
+        int64_t acc = 0;
+        for (k = 0; k < n_nonzero; k++) acc += (int64_t)weights[k] * rd_i32(p + 4 * index[k]);
+        q_out[a] = round_q32(acc);
+    }
+}
+
+static int32_t argmax6(const q16_t *q)
+{
+    int32_t best = 0, a;
+    for (a = 1; a < MIROSOT_N_ACTIONS; a++)
+        if (q[a] > q[best]) best = a; /* ties stay with the lower action */
+    return best + 1;
+}
+
+int32_t mirosot_policy_decide(const mirosot_tables_t *t, const q16_t s[6],
+                              const q16_t *posteriors, mirosot_policy_scratch_t *sc)
+{
+    int32_t qmax = t->params[MIROSOT_PARAM_SELECTION_MODE] != 0, j, n, nz = 0, k;
+    fis_fire(t, s, t->params[MIROSOT_PARAM_RULE_PRUNE], &sc->fis);
+    n = mirosot_policy_weights(posteriors, t->n_joint_teammates, sc->weights);
+    if (!mirosot_tables_has_q(t) || n * MIROSOT_N_ACTIONS != t->n_joint) {
+        /* compact table: the greedy consequents, Eq 15 + Eq 26 */
+        return fis_nearest_action(fis_defuzzify(&sc->fis, t->consequents));
+    }
+    for (k = 0; k < n; k++) {
+        if (sc->weights[k] != 0) {
+            sc->nz_index[nz] = k;
+            sc->nz_weight[nz] = sc->weights[k];
+            nz++;
+        }
+    }
+    for (j = 0; j < MIROSOT_N_RULES; j++) {
+        q16_t *q = &sc->q_rule_action[j * MIROSOT_N_ACTIONS];
+        if (sc->fis.alpha[j] == 0) {
+            sc->chosen[j] = t->consequents[j]; /* not fired: never weighed */
+            continue;
+        }
+        if (4 * nz <= 3 * n)
+            mirosot_policy_rule_q_sparse(t, j, sc->nz_index, sc->nz_weight, nz, n, q);
+        else
+            mirosot_policy_rule_q(t, j, sc->weights, n, q);
+        sc->chosen[j] = (uint8_t)argmax6(q);
+    }
+    if (qmax) return fis_qmax_action(&sc->fis, sc->q_rule_action, 0);
+    return fis_nearest_action(fis_defuzzify(&sc->fis, sc->chosen)); /* Eq 15, Eq 26 */
+}

@@ -1,0 +1,237 @@
+/* The six skills as motion targets; see skills.h for the shared kick approach. */
+#include "skills.h"
+
+#include "geom.h"
+
+#define MM(x) ((q16_t)((x) * 65536))
+
+/* Defaults of the skill slots (Q16), used where the table holds 0. */
+static const q16_t SKILL_DEFAULTS[48] = {
+    MM(100), MM(4), MM(10), MM(33), MM(15), MM(6), MM(90), MM(25), MM(1200), MM(2000),
+    MM(60), MM(900), MM(250), MM(250), MM(100), MM(1500), MM(1500), MM(2), MM(2000), MM(400),
+    22938 /* 0.35 */, MM(1500), MM(150), MM(300), MM(360), MM(1500), MM(170), MM(1500),
+    MM(800), MM(60),
+};
+
+void mirosot_skill_params_resolve(const q16_t slots[48], q16_t wheel_limit,
+                                  mirosot_skill_params_t *out)
+{
+    int32_t i;
+    for (i = 0; i < 48; i++) {
+        q16_t s = slots[i] != 0 ? slots[i] : SKILL_DEFAULTS[i];
+        out->v[i] = s < 0 ? 0 : s; /* every skill parameter is a magnitude */
+    }
+    out->motion.k_rho = out->v[MIROSOT_SKILL_MOTION_K_RHO];
+    out->motion.k_alpha = out->v[MIROSOT_SKILL_MOTION_K_ALPHA];
+    out->motion.k_heading = out->v[MIROSOT_SKILL_MOTION_K_HEADING];
+    out->motion.half_base = out->v[MIROSOT_SKILL_MOTION_HALF_BASE];
+    out->motion.arrive = out->v[MIROSOT_SKILL_MOTION_ARRIVE];
+    out->motion.wheel_limit = wheel_limit < 0 ? 0 : wheel_limit;
+}
+
+static void set_target(mirosot_target_t *t, q16_t x, q16_t y, q16_t speed)
+{
+    t->x = x;
+    t->y = y;
+    t->heading = 0;
+    t->use_heading = 0;
+    t->speed = speed;
+}
+
+/* p + k * u, saturating */
+static q16_t along(q16_t p, q16_t k, q16_t u) { return q16_add(p, q16_mul(k, u)); }
+
+void mirosot_kick_target(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t ax, q16_t ay,
+                         q16_t kick_speed, mirosot_target_t *t)
+{
+    const q16_t *v = w->sp->v;
+    q16_t bx = w->ball->x, by = w->ball->y, ux, uy, rx, ry, proj, lateral;
+    q16_t behind = v[MIROSOT_SKILL_KICK_BEHIND];
+    geom_unit(q16_sub(ax, bx), q16_sub(ay, by), &ux, &uy);
+    rx = q16_sub(me->x, bx);
+    ry = q16_sub(me->y, by);
+    proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy));
+    lateral = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux)); /* along n = (uy, -ux) */
+    if (proj < 0 && q16_abs(lateral) <= v[MIROSOT_SKILL_KICK_ALIGN]) {
+        /* lined up behind the ball: drive through it */
+        set_target(t, along(bx, behind, ux), along(by, behind, uy), kick_speed);
+    } else if (proj < 0) {
+        set_target(t, along(bx, q16_neg(behind), ux), along(by, q16_neg(behind), uy),
+                   v[MIROSOT_SKILL_APPROACH_SPEED]);
+        t->heading = q16_atan2(uy, ux);
+        t->use_heading = 1;
+    } else {
+        /* in front of the ball: go round it on our own side first */
+        q16_t side = lateral < 0 ? q16_neg(behind) : behind;
+        q16_t half = q16_neg(behind / 2);
+        set_target(t, along(along(bx, side, uy), half, ux), along(along(by, q16_neg(side), ux), half, uy),
+                   v[MIROSOT_SKILL_APPROACH_SPEED]);
+    }
+}
+
+static void shoot(const mirosot_world_t *w, const mirosot_robot_t *me, mirosot_target_t *t)
+{
+    /* aim at the most open of the goal centre and two points inside the posts */
+    q16_t g = q16_sub(MIROSOT_GOAL_HALF_WIDTH, w->sp->v[MIROSOT_SKILL_SHOOT_POST_MARGIN]);
+    q16_t aims[3], best_y = 0, best_ofi = -1;
+    int32_t i;
+    if (g < 0) g = 0;
+    aims[0] = 0;
+    aims[1] = q16_neg(g);
+    aims[2] = g;
+    for (i = 0; i < 3; i++) {
+        q16_t o = mirosot_ofi(w->fp, w->frame->theirs, w->ball->x, w->ball->y,
+                              MIROSOT_HALF_LENGTH, aims[i]);
+        if (o > best_ofi) {
+            best_ofi = o;
+            best_y = aims[i];
+        }
+    }
+    mirosot_kick_target(w, me, MIROSOT_HALF_LENGTH, best_y, w->sp->v[MIROSOT_SKILL_SHOOT_SPEED], t);
+}
+
+static void dribble(const mirosot_world_t *w, const mirosot_robot_t *me, mirosot_target_t *t)
+{
+    const q16_t *v = w->sp->v;
+    q16_t bx = w->ball->x, by = w->ball->y, ax, ay, steer = 0, nearest = Q16_MAX;
+    q16_t y_room = q16_sub(MIROSOT_HALF_WIDTH, 6553600 /* 100 mm */);
+    int32_t i;
+    /* steer away from the nearest opponent that is close and ahead of the ball */
+    for (i = 0; i < MIROSOT_ROBOTS; i++) {
+        const mirosot_robot_t *o = &w->frame->theirs[i];
+        q16_t d;
+        if (!o->seen || o->x <= bx) continue;
+        d = geom_dist(o->x, o->y, bx, by);
+        if (d < v[MIROSOT_SKILL_DRIBBLE_AVOID] && d < nearest) {
+            nearest = d;
+            steer = o->y > by ? q16_neg(v[MIROSOT_SKILL_DRIBBLE_AVOID])
+                              : v[MIROSOT_SKILL_DRIBBLE_AVOID];
+        }
+    }
+    ax = q16_clamp(q16_add(bx, v[MIROSOT_SKILL_DRIBBLE_AHEAD]), -MIROSOT_HALF_LENGTH,
+                   MIROSOT_HALF_LENGTH);
+    ay = q16_clamp(q16_add(by, steer), q16_neg(y_room), y_room);
+    mirosot_kick_target(w, me, ax, ay, v[MIROSOT_SKILL_DRIBBLE_SPEED], t);
+}
+
+static void pass(const mirosot_world_t *w, int32_t player, const mirosot_robot_t *me,
+                 mirosot_target_t *t)
+{
+    const q16_t *v = w->sp->v;
+    q16_t best_ofi = -1, lead = v[MIROSOT_SKILL_PASS_LEAD];
+    int32_t i, mate = -1;
+    for (i = 1; i < MIROSOT_ROBOTS; i++) {
+        const mirosot_robot_t *m = &w->frame->ours[i];
+        q16_t o;
+        if (i == player || !m->seen) continue;
+        o = mirosot_ofi(w->fp, w->frame->theirs, w->ball->x, w->ball->y, m->x, m->y);
+        if (o > best_ofi) {
+            best_ofi = o;
+            mate = i;
+        }
+    }
+    if (mate < 0) { /* nobody to pass to: a shot is the best use of the ball */
+        shoot(w, me, t);
+        return;
+    }
+    /* ahead of the receiver along its heading */
+    mirosot_kick_target(w, me, along(w->frame->ours[mate].x, lead, q16_cos(w->frame->ours[mate].theta)),
+                        along(w->frame->ours[mate].y, lead, q16_sin(w->frame->ours[mate].theta)),
+                        v[MIROSOT_SKILL_PASS_SPEED], t);
+}
+
+static void intercept(const mirosot_world_t *w, const mirosot_robot_t *me, mirosot_target_t *t)
+{
+    /* first point of the predicted path (constant velocity, 20 steps over the
+     * horizon) that the robot reaches in time at the intercept speed */
+    const q16_t *v = w->sp->v;
+    q16_t xlim = q16_sub(MIROSOT_HALF_LENGTH, MIROSOT_ROBOT_HALF);
+    q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF);
+    q16_t speed = v[MIROSOT_SKILL_INTERCEPT_SPEED], step = v[MIROSOT_SKILL_INTERCEPT_HORIZON] / 20;
+    q16_t px = w->ball->x, py = w->ball->y;
+    int32_t k;
+    for (k = 0; k <= 20; k++) {
+        q16_t tk = q16_mul(q16_from_int(k), step);
+        px = q16_clamp(along(w->ball->x, tk, w->ball->vx), q16_neg(xlim), xlim);
+        py = q16_clamp(along(w->ball->y, tk, w->ball->vy), q16_neg(ylim), ylim);
+        if (geom_dist(me->x, me->y, px, py) <= q16_mul(speed, tk)) break;
+    }
+    set_target(t, px, py, speed);
+}
+
+static void clear(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t speed,
+                  mirosot_target_t *t)
+{
+    /* away from the home goal centre through the ball: never across the mouth */
+    q16_t ux, uy, bx = w->ball->x, by = w->ball->y, reach = w->sp->v[MIROSOT_SKILL_CLEAR_REACH];
+    q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF);
+    geom_unit(q16_add(bx, MIROSOT_HALF_LENGTH), by, &ux, &uy);
+    mirosot_kick_target(w, me, along(bx, reach, ux),
+                        q16_clamp(along(by, reach, uy), q16_neg(ylim), ylim), speed, t);
+}
+
+static void mark(const mirosot_world_t *w, int32_t player, mirosot_target_t *t)
+{
+    /* the free opponent nearest the home goal, else the nearest one, else the ball */
+    const q16_t *v = w->sp->v;
+    q16_t ox = w->ball->x, oy = w->ball->y, best_free = Q16_MAX, best_any = Q16_MAX;
+    q16_t fx = 0, fy = 0, frac = q16_clamp(v[MIROSOT_SKILL_MARK_FRACTION], 0, Q16_ONE);
+    int32_t i, j, have_free = 0;
+    for (i = 0; i < MIROSOT_ROBOTS; i++) {
+        const mirosot_robot_t *o = &w->frame->theirs[i];
+        q16_t danger;
+        int32_t taken = 0;
+        if (!o->seen) continue;
+        danger = geom_dist(o->x, o->y, -MIROSOT_HALF_LENGTH, 0);
+        for (j = 1; j < MIROSOT_ROBOTS; j++) {
+            const mirosot_robot_t *m = &w->frame->ours[j];
+            if (j != player && m->seen
+                && geom_dist(m->x, m->y, o->x, o->y) < v[MIROSOT_SKILL_MARK_TAKEN]) taken = 1;
+        }
+        if (danger < best_any) {
+            best_any = danger;
+            ox = o->x;
+            oy = o->y;
+        }
+        if (!taken && danger < best_free) {
+            best_free = danger;
+            fx = o->x;
+            fy = o->y;
+            have_free = 1;
+        }
+    }
+    if (have_free) {
+        ox = fx;
+        oy = fy;
+    }
+    set_target(t, along(ox, frac, q16_sub(-MIROSOT_HALF_LENGTH, ox)),
+               along(oy, frac, q16_neg(oy)), v[MIROSOT_SKILL_MARK_SPEED]);
+    t->heading = q16_atan2(q16_neg(oy), q16_sub(-MIROSOT_HALF_LENGTH, ox));
+    t->use_heading = 1;
+}
+
+void mirosot_skill_target(const mirosot_world_t *w, int32_t player, int32_t action,
+                          mirosot_target_t *t)
+{
+    const mirosot_robot_t *me = &w->frame->ours[player];
+    switch (action) {
+    case MIROSOT_ACTION_SHOOT: shoot(w, me, t); break;
+    case MIROSOT_ACTION_DRIBBLE: dribble(w, me, t); break;
+    case MIROSOT_ACTION_PASS: pass(w, player, me, t); break;
+    case MIROSOT_ACTION_INTERCEPT: intercept(w, me, t); break;
+    case MIROSOT_ACTION_CLEAR: clear(w, me, w->sp->v[MIROSOT_SKILL_CLEAR_SPEED], t); break;
+    case MIROSOT_ACTION_MARK: mark(w, player, t); break;
+    default: set_target(t, me->x, me->y, 0); break; /* no action: stand still */
+    }
+}
+
+void mirosot_skill_wheels(const mirosot_world_t *w, int32_t player, int32_t action,
+                          q16_t wheels[2])
+{
+    mirosot_target_t t;
+    wheels[0] = 0;
+    wheels[1] = 0;
+    if (player < 1 || player >= MIROSOT_ROBOTS || !w->frame->ours[player].seen) return;
+    mirosot_skill_target(w, player, action, &t);
+    mirosot_motion_drive(&w->sp->motion, &w->frame->ours[player], &t, wheels);
+}

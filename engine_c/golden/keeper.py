@@ -1,0 +1,69 @@
+"""Golden model of csrc/keeper.{h,c}: the goalkeeper on its arc."""
+
+from __future__ import annotations
+
+from engine_c.golden.fixed import (
+    Q16_HALF_PI,
+    q16_abs,
+    q16_add,
+    q16_clamp,
+    q16_div,
+    q16_hypot,
+    q16_mul,
+    q16_neg,
+    q16_sub,
+)
+from engine_c.golden.geom import (
+    GOAL_AREA_DEPTH,
+    GOAL_AREA_HALF_WIDTH,
+    HALF_LENGTH,
+    geom_unit,
+)
+from engine_c.golden.motion import Target, mirosot_motion_drive
+from engine_c.golden.skills import (
+    CLEAR_REACH,
+    KEEPER_ARC_BACK,
+    KEEPER_ARC_RADIUS,
+    KEEPER_CLEAR_SPEED,
+    KEEPER_SPEED,
+    KEEPER_Y_LIMIT,
+    World,
+    mirosot_kick_target,
+)
+
+
+def ball_in_goal_area(bx: int, by: int) -> bool:
+    return bx <= q16_add(-HALF_LENGTH, GOAL_AREA_DEPTH) and q16_abs(by) <= GOAL_AREA_HALF_WIDTH
+
+
+def mirosot_keeper_target(w: World) -> Target:
+    v = w.sp.v
+    b = w.ball
+    speed = q16_hypot(b.vx, b.vy)
+    y_star = b.y
+    ylim = v[KEEPER_Y_LIMIT]
+    if ball_in_goal_area(b.x, b.y) and speed < w.fp.rest_speed:
+        _, ux, uy = geom_unit(q16_add(b.x, HALF_LENGTH), b.y)
+        ax = q16_add(b.x, q16_mul(v[CLEAR_REACH], ux))
+        ay = q16_add(b.y, q16_mul(v[CLEAR_REACH], uy))
+        return mirosot_kick_target(w, w.frame.ours[0], ax, ay, v[KEEPER_CLEAR_SPEED])
+    if b.vx < 0 and speed >= w.fp.rest_speed:
+        time = q16_div(q16_sub(-HALF_LENGTH, b.x), b.vx)
+        y_star = q16_add(b.y, q16_mul(b.vy, time))
+    y_star = q16_clamp(y_star, q16_neg(ylim), ylim)
+    cx = q16_sub(-HALF_LENGTH, v[KEEPER_ARC_BACK])
+    _, ux, uy = geom_unit(v[KEEPER_ARC_BACK], y_star)
+    r = v[KEEPER_ARC_RADIUS]
+    return Target(
+        x=q16_add(cx, q16_mul(r, ux)),
+        y=q16_mul(r, uy),
+        heading=Q16_HALF_PI,
+        use_heading=1,
+        speed=v[KEEPER_SPEED],
+    )
+
+
+def mirosot_keeper_wheels(w: World) -> tuple[int, int]:
+    if not w.frame.ours[0].seen:
+        return 0, 0
+    return mirosot_motion_drive(w.sp.motion, w.frame.ours[0], mirosot_keeper_target(w))

@@ -1,0 +1,300 @@
+"""Evaluation matches: our team run by the C engine exactly as on site, against the tiers.
+
+`mirosot eval --tables team.bin|default --opponent tier1|..|tier4|all --matches N
+--seed S [--seconds SECS] [--json]`
+
+For each opponent the N matches are one batch of the simulator (one `engine_c.Engine`
+per match, `host_trainer.engine_team.EngineTeam`), full matches (2 x 5 min) unless
+`--seconds` is given, the default noisy vision model, seeds from
+`sim.match.derive_seeds(S)` (the same for every opponent: common random numbers).
+
+Metrics (shares are fractions 0-1; docs/training.md "Export and evaluation"):
+
+- goals_for, goals_against: totals over the N matches; goal_diff_per_match, win_rate
+  (a draw is not a win);
+- possession: our frames of possession / frames either team held (sim.stats), summed
+  over the matches; ball_in_opponent_half: frames with the ball in the half we attack /
+  frames played;
+- prediction_accuracy: at every engine decision, for every field player with a
+  decision, the engine's PNN prediction of that player's action (argmax of the
+  posteriors the engine computed for it, engine_t.posteriors) against the action the
+  player then took at that decision (and holds until the next one). A table whose
+  engine runs no PNN (compact, or m = 0) is predicted with the float PNN of its stored
+  samples on the engine's state variables; a table without any PNN sample gives null;
+- success: clear, intercept, shoot, pass rates by host_trainer.success (successful
+  episodes / episodes started), judged every K frames (K = the table's decision
+  period) on the actions the engines hold, as in training. An episode is a run of
+  ticks in play with the same action. null when no episode of that action started.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from host_trainer.engine_team import DecisionLog, EngineTeam
+
+TIERS = ("tier1", "tier2", "tier3", "tier4")
+SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}
+
+
+def resolve_tables(spec: str | Path | bytes) -> bytes:
+    """'default' -> the packaged tables; a path -> its bytes (checked by the engine)."""
+    import engine_c
+
+    if isinstance(spec, bytes):
+        data = spec
+    elif str(spec) == "default":
+        data = engine_c.default_tables()
+    else:
+        p = Path(spec)
+        if not p.is_file():
+            raise ValueError(f"table file {p} does not exist (or pass --tables default)")
+        data = p.read_bytes()
+    engine_c.Engine(data)  # TableError with the loader's reason if refused
+    return data
+
+
+def resolve_opponents(spec: str) -> list[str]:
+    if spec == "all":
+        return list(TIERS)
+    names = [s.strip() for s in spec.split(",") if s.strip()]
+    bad = [n for n in names if n not in TIERS]
+    if not names or bad:
+        raise ValueError(f"unknown opponent {spec!r}; use one of {TIERS} or 'all'")
+    return names
+
+
+@dataclass
+class OpponentRun:
+    """One opponent's batch: its metrics, the engines' decisions and match 0's recording."""
+
+    metrics: dict[str, Any]
+    log: DecisionLog
+    recording: Any = None
+
+
+def _team_view(xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
+    return xy * sign.reshape(-1, *([1] * (xy.ndim - 1)))
+
+
+def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
+                    seconds: float | None = None, record: bool = False) -> OpponentRun:
+    """Play `matches` matches of the engine team against `opponent` (see the module doc)."""
+    from engine_c.tables import read_tables
+    from host_trainer.rewards import IntervalTracker
+    from host_trainer.success import EpisodeState
+    from sim.config import SimConfig, VisionConfig
+    from sim.drive import DriveLimits
+    from sim.match import Recording, derive_seeds
+    from sim.opponents import make_team
+    from sim.stats import MatchStats
+    from sim.team import last_actions
+    from sim.vision import VisionModel
+    from sim.world import World
+
+    if isinstance(matches, bool) or not isinstance(matches, int) or not 1 <= matches <= 4096:
+        raise ValueError(f"matches must be an integer 1..4096, got {matches!r}")
+    config = SimConfig()
+    if seconds is None:
+        seconds = 2.0 * config.half_seconds
+    if not (np.isfinite(seconds) and 0 < seconds <= 2.0 * config.half_seconds):
+        raise ValueError(f"seconds must be in (0, {2.0 * config.half_seconds:g}], got {seconds}")
+    period = max(1, int(round(read_tables(tables).params["decision_period"])))
+    world_seed, vision_seed, home_seed, away_seed = derive_seeds(seed)
+    b = matches
+    world = World(config, b, world_seed)
+    eyes = VisionModel(VisionConfig(), b, vision_seed)
+    home = EngineTeam(tables, name="engine", record_decisions=True)
+    away = make_team(opponent, limits=DriveLimits.from_config(config), fps=config.fps)
+    home.reset(b, home_seed)
+    away.reset(b, away_seed)
+    stats = MatchStats(b)
+    tracker = IntervalTracker(b)
+    episodes = EpisodeState(b)
+    started_n = np.zeros(7, dtype=np.int64)
+    success_n = np.zeros(7, dtype=np.int64)
+    recording = Recording(config.fps, home.name, away.name) if record else None
+
+    def truth() -> tuple[np.ndarray, ...]:
+        sign = world.team_sign(0)
+        return (_team_view(world.ball_pos, sign), _team_view(world.ball_vel, sign),
+                _team_view(world.robots[:, 0, :, :2], sign),
+                _team_view(world.robots[:, 1, :, :2], sign))
+
+    def judge(game_state: np.ndarray | None) -> None:
+        ev = tracker.take_evidence(*truth())
+        running = episodes.action > 0
+        ok = episodes.judge(ev) & running
+        np.add.at(success_n, episodes.action[ok], 1)
+        if game_state is None:
+            return
+        acts = home.last_actions[:, 1:5]
+        decided = (game_state == 1)[:, None] & (acts > 0)
+        started = episodes.begin(acts, decided, ev.ball_end[:, 0], tracker.owner)
+        episodes.stop(~decided)
+        np.add.at(started_n, acts[started], 1)
+
+    frames = int(round(seconds * config.fps))
+    for f in range(frames):
+        frame0, frame1 = eyes.observe(world)
+        commands = np.stack((home.act(frame0), away.act(frame1)), axis=1)
+        if f % period == 0:
+            judge(np.asarray(frame0.game_state))
+        active = ~np.asarray(world.finished, dtype=bool)
+        info = world.step(commands)
+        sign = world.team_sign(0)
+        ball_team = _team_view(world.ball_pos, sign)
+        ball_x = world.ball_pos[:, 0]
+        stats.update(np.asarray(info.ball_touch),
+                     np.stack((world.team_sign(0) * ball_x, world.team_sign(1) * ball_x), axis=1),
+                     np.asarray(info.situation_started, dtype=bool), active)
+        tracker.update(info.goals, info.ball_touch, info.situation_started, ball_team, active)
+        if recording is not None:
+            recording.add(world, np.stack((last_actions(home, b)[0], last_actions(away, b)[0])))
+        if np.all(world.finished):
+            break
+    judge(None)
+
+    score = np.asarray(world.score)
+    held = int(stats.possession_frames.sum())
+    metrics: dict[str, Any] = {
+        "goals_for": int(score[:, 0].sum()), "goals_against": int(score[:, 1].sum()),
+        "goal_diff_per_match": float((score[:, 0] - score[:, 1]).sum() / b),
+        "win_rate": float((score[:, 0] > score[:, 1]).sum() / b),
+        "possession": float(stats.possession_frames[:, 0].sum() / held) if held else 0.5,
+        "ball_in_opponent_half": float(stats.attack_half_frames[:, 0].sum()
+                                       / max(int(stats.frames_per_match.sum()), 1)),
+        "prediction_accuracy": prediction_accuracy(tables, home.log),
+        "success": {name: (float(success_n[a] / started_n[a]) if started_n[a] else None)
+                    for name, a in SUCCESS_ACTIONS.items()},
+        "episodes": {name: int(started_n[a]) for name, a in SUCCESS_ACTIONS.items()},
+        "decisions": len(home.log),
+    }
+    return OpponentRun(metrics, home.log, recording)
+
+
+def engine_runs_pnn(tables: bytes) -> bool:
+    """The engine computes PNN posteriors only with q values and m > 0 (engine.c)."""
+    from engine_c.tables import read_tables
+
+    t = read_tables(tables)
+    return t.q_raw is not None and t.n_joint_teammates > 0
+
+
+def prediction_accuracy(tables: bytes, log: DecisionLog) -> float | None:
+    """Share of (decision, field player) pairs where the predicted action was taken."""
+    from engine_c.tables import read_tables
+
+    if len(log) == 0:
+        return None
+    a = log.arrays()
+    acts = a["actions"]
+    mask = a["valid"] & (acts >= 1) & (acts <= 6)
+    if not mask.any():
+        return None
+    if engine_runs_pnn(tables):
+        pred = np.argmax(a["posteriors"], axis=-1) + 1  # first maximum, as pnn_predict
+    else:
+        t = read_tables(tables)
+        if sum(s.shape[0] for s in t.pnn_samples) == 0:
+            return None  # nothing to predict with
+        from host_trainer.float_policy import pnn_from_tables
+        from host_trainer.pnn import joint_states
+
+        x = joint_states(a["states"])
+        pred = pnn_from_tables(tables).predict(x.reshape(-1, x.shape[-1])).reshape(acts.shape)
+    return float((pred[mask] == acts[mask]).sum() / mask.sum())
+
+
+def evaluate(tables: bytes, opponents: list[str], matches: int, seed: int,
+             seconds: float | None = None) -> dict[str, Any]:
+    """The JSON object of `mirosot eval` (see the module docstring)."""
+    out: dict[str, Any] = {"tables_sha256": hashlib.sha256(tables).hexdigest(),
+                           "matches": matches, "seed": seed,
+                           "seconds": seconds if seconds is not None else 600.0,
+                           "opponents": {}}
+    for name in opponents:
+        out["opponents"][name] = play_evaluation(tables, name, matches, seed, seconds).metrics
+    return out
+
+
+def _pct(v: float | None) -> str:
+    return "-" if v is None else f"{100.0 * v:.1f}"
+
+
+def table1(result: dict[str, Any], title: str = "") -> Any:
+    """A rich Table laid out like the paper's Table 1 (prediction rate, then the success
+    rates of clearance, intercept, shoot, pass), then the match columns; in %."""
+    from rich.table import Table
+
+    t = Table(title=title or f"Evaluation ({result['matches']} matches per opponent, "
+              f"seed {result['seed']}) - paper Table 1 layout, %")
+    for col in ("Opponent", "Pred.", "Clear", "Intercept", "Shoot", "Pass", "Goals",
+                "GD/match", "Win", "Poss.", "Opp. half"):
+        t.add_column(col, justify="left" if col == "Opponent" else "right", no_wrap=True)
+    for name, m in result["opponents"].items():
+        s = m["success"]
+        t.add_row(name, _pct(m["prediction_accuracy"]), _pct(s["clear"]), _pct(s["intercept"]),
+                  _pct(s["shoot"]), _pct(s["pass"]), f"{m['goals_for']}:{m['goals_against']}",
+                  f"{m['goal_diff_per_match']:+.2f}", _pct(m["win_rate"]),
+                  _pct(m["possession"]), _pct(m["ball_in_opponent_half"]))
+    return t
+
+
+def table1_markdown(result: dict[str, Any]) -> str:
+    """The same table as Markdown (for report.md)."""
+    head = ("| Opponent | Right rate of prediction % | Clearance % | Intercept % | Shoot % | "
+            "Pass % | Goals | Goal diff / match | Win rate % | Possession % | "
+            "Ball in opp. half % |")
+    rows = [head, "|" + "---|" * 11]
+    for name, m in result["opponents"].items():
+        s = m["success"]
+        rows.append(f"| {name} | {_pct(m['prediction_accuracy'])} | {_pct(s['clear'])} | "
+                    f"{_pct(s['intercept'])} | {_pct(s['shoot'])} | {_pct(s['pass'])} | "
+                    f"{m['goals_for']}:{m['goals_against']} | "
+                    f"{m['goal_diff_per_match']:+.2f} | {_pct(m['win_rate'])} | "
+                    f"{_pct(m['possession'])} | {_pct(m['ball_in_opponent_half'])} |")
+    return "\n".join(rows) + "\n"
+
+
+def main_eval(args: argparse.Namespace) -> int:
+    """`mirosot eval` (host_trainer/cli.py)."""
+    tables = resolve_tables(args.tables)
+    opponents = resolve_opponents(args.opponent)
+    if args.quantize_report:
+        from host_trainer.float_policy import FloatPolicy
+        from host_trainer.quantize_report import agreement_report
+
+        out: dict[str, Any] = {"tables_sha256": hashlib.sha256(tables).hexdigest(),
+                               "matches": args.matches, "seed": args.seed,
+                               "seconds": args.seconds if args.seconds is not None else 600.0,
+                               "opponents": {}}
+        logs = []
+        for name in opponents:
+            run = play_evaluation(tables, name, args.matches, args.seed, args.seconds)
+            out["opponents"][name] = run.metrics
+            logs.append(run.log)
+        report = agreement_report(FloatPolicy.from_tables(tables), logs)
+        report["tables_sha256"] = out["tables_sha256"]
+        Path(args.quantize_report).write_text(json.dumps(report, indent=1, sort_keys=True))
+        result = out
+    else:
+        result = evaluate(tables, opponents, args.matches, args.seed, args.seconds)
+    if args.json:
+        print(json.dumps(result, sort_keys=True))
+    else:
+        from rich.console import Console
+
+        console = Console()
+        if console.width < 110:  # the eleven columns need the room; wrap rather than cut
+            console = Console(width=110)
+        console.print(table1(result))
+        print(f"tables sha256 {result['tables_sha256']}")
+    return 0

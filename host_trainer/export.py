@@ -1,0 +1,229 @@
+"""Export a training run to the engine's tables (docs/tables.md, docs/training.md).
+
+`mirosot export runs/NAME --out team.bin [--compact] [--c-source FILE.c]`
+
+From the run's checkpoint (its latest state) the tables carry:
+
+- **q values** (full form): one 729 x 6^(1+m) block, the mean of the four agents'
+  q tables. Policy sharing (Eq 34) makes the four equal right after a sharing
+  step; when the run ended between two sharing steps (or sharing is off) the mean
+  is exactly one more application of Eq 34, which is what the method would have
+  done next. The largest difference between the agents is reported.
+- **consequents**: per rule the own action of the joint action with the maximum q
+  (the paper's Sect. 2.3, last paragraph: "the action of the learning agent in the
+  joint-action with the maximum q value serves as the consequent part"); ties go
+  to the lower action, as the engine's argmax. A rule whose q block is constant
+  (never updated in learning) keeps the consequent of the packaged default
+  (expert) tables: an untrained rule has no preferred action of its own. With
+  `--compact` these consequents are the whole policy (no q values).
+- **q scale**: the engine only ranks q values (per-rule argmax of the marginal q,
+  Eq 12-13, and q-max's argmax of sum_j alpha_bar_j q_j), and every one of these is
+  linear in q, so multiplying all q by one c > 0 leaves every decision unchanged.
+  The export scales the block so that max |q| = Q_TARGET (2^13), which spends the
+  Q16 format's range on resolution: a short run's q of ~1e-5 would otherwise round
+  to a handful of LSBs and turn most rules into ties. `summary["q_scale"]` is c;
+  `--raw-q` (scale_q=False) writes the values unscaled.
+- **PNN**: the stored samples per class, the class counts v_K (Eq 9) and the
+  losses l_K (Eq 10) of the checkpoint, sigma and lambda1/lambda2 of the config.
+- **parameters**: the packaged default tables' parameters and membership terms
+  (the ones the trainer's rollouts ran with: the trainer computes features and
+  skills through `engine_c.Engine()` on the default tables), with the run's
+  decision period (`decision_frames`), rule_prune, selection mode (eq26 = 0,
+  qmax = 1) and PNN sigma / lambdas.
+
+`--c-source FILE.c` writes the same bytes as `const uint8_t NAME[]` and its length
+(`NAME_len`) in FILE.c and a matching FILE.h, for a build without a file system.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from host_trainer.config import TrainConfig
+from host_trainer.pnn import PNN
+
+CHECKPOINT = "checkpoint.npz"
+Q_TARGET = 8192.0  # max |q| after scaling: headroom below Q16's 32768 for rounding sums
+
+
+@dataclass
+class RunState:
+    """What a run's checkpoint holds that the tables need."""
+
+    run_dir: Path
+    config: TrainConfig
+    trial: int
+    q: np.ndarray  # (4, 729, 6, 6^m)
+    pnn: PNN
+
+    @property
+    def shared_q(self) -> np.ndarray:
+        """(729, 6, 6^m): the mean of the four agents' tables (Eq 34 applied once more)."""
+        return self.q.mean(axis=0)
+
+    @property
+    def agent_spread(self) -> float:
+        """Largest |q_i - mean| over agents and entries (0 right after policy sharing)."""
+        return float(np.abs(self.q - self.shared_q[None]).max())
+
+    @property
+    def memberships(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        from host_trainer.fql import default_memberships
+
+        return default_memberships()
+
+    def consequents(self) -> np.ndarray:
+        return greedy_consequents(self.shared_q, default_consequents())
+
+
+def load_run(run_dir: str | Path) -> RunState:
+    """The run's checkpoint; ValueError naming the problem if there is none usable."""
+    from host_trainer.checkpoint import load_checkpoint
+
+    d = Path(run_dir)
+    if not d.is_dir():
+        raise ValueError(f"run directory {d} does not exist")
+    arrays, meta = load_checkpoint(d / CHECKPOINT)
+    cfg = TrainConfig.from_dict(meta["config"])
+    q = np.asarray(arrays.get("q"), dtype=np.float64)
+    want = (4, 729, 6, 6**cfg.n_joint_teammates)
+    if q.shape != want:
+        raise ValueError(f"{d / CHECKPOINT}: q has shape {q.shape}, the config needs {want}")
+    if not np.isfinite(q).all():
+        raise ValueError(f"{d / CHECKPOINT}: q holds NaN or infinite values")
+    pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
+              cfg.pnn_loss_rate)
+    pnn.load_arrays(arrays)
+    return RunState(d, cfg, int(meta.get("trial", 0)), q, pnn)
+
+
+def default_consequents() -> np.ndarray:
+    import engine_c
+    from engine_c.tables import read_tables
+
+    return read_tables(engine_c.default_tables()).consequents.astype(np.int64)
+
+
+def greedy_consequents(q_shared: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """(729,) own action 1..6 of each rule's maximum-q joint action (Sect. 2.3); a rule
+    whose q block is constant keeps `fallback`."""
+    flat = q_shared.reshape(q_shared.shape[0], -1)  # own action major: index // 6^m
+    k = q_shared.shape[-1]
+    own = np.argmax(flat, axis=1) // k + 1  # first maximum: the lower action on ties
+    constant = flat.max(axis=1) == flat.min(axis=1)
+    return np.where(constant, fallback, own).astype(np.int64)
+
+
+def table_params(cfg: TrainConfig) -> np.ndarray:
+    """The 77 parameter floats: the default tables' with the run's overrides."""
+    import engine_c
+    from engine_c.tables import PARAM_INDEX, read_tables
+
+    params = read_tables(engine_c.default_tables()).params_raw / 65536.0  # exact in float64
+    overrides = {"decision_period": float(cfg.decision_frames), "rule_prune": cfg.rule_prune,
+                 "selection_mode": 1.0 if cfg.selection == "qmax" else 0.0,
+                 "pnn_sigma": cfg.pnn_sigma, "pnn_lambda1": cfg.pnn_lambda1,
+                 "pnn_lambda2": cfg.pnn_lambda2}
+    for name, value in overrides.items():
+        params[PARAM_INDEX[name]] = value
+    return params
+
+
+def q_scale(q: np.ndarray) -> float:
+    """c > 0 with max |c q| = Q_TARGET (1 for an all-zero block)."""
+    top = float(np.abs(q).max()) if q.size else 0.0
+    return Q_TARGET / top if top > 0.0 else 1.0
+
+
+def export_tables(run_dir: str | Path, compact: bool = False,
+                  scale_q: bool = True) -> tuple[bytes, dict[str, Any]]:
+    """(table bytes, a summary of what was exported) for a run's checkpoint."""
+    import engine_c
+    from engine_c.tables import build_tables, read_tables
+
+    run = load_run(run_dir)
+    cfg = run.config
+    base = read_tables(engine_c.default_tables())
+    cons = run.consequents()
+    shared = run.shared_q
+    scale = q_scale(shared) if scale_q and not compact else 1.0
+    data = build_tables(
+        cons, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c, params=table_params(cfg),
+        q_values=None if compact else (scale * shared).reshape(729, -1),
+        n_joint_teammates=cfg.n_joint_teammates,
+        pnn_samples=run.pnn.stored(), pnn_class_counts=[int(v) for v in run.pnn.class_count],
+        pnn_losses=[float(v) for v in run.pnn.losses()], pnn_max_per_class=cfg.pnn_max_per_class)
+    constant = shared.reshape(729, -1)
+    summary = {
+        "run": str(run.run_dir), "trial": run.trial, "form": "compact" if compact else "full",
+        "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest(),
+        "n_joint_teammates": cfg.n_joint_teammates,
+        "q_source": "mean of the 4 agents' q tables (Eq 34)",
+        "agent_spread": run.agent_spread, "q_scale": scale,
+        "learned_rules": int((constant.max(axis=1) != constant.min(axis=1)).sum()),
+        "pnn_samples": [int(v) for v in run.pnn.n],
+        "selection": cfg.selection, "decision_period": cfg.decision_frames,
+    }
+    return data, summary
+
+
+# --- generated C ----------------------------------------------------------------
+
+def c_identifier(path: str | Path) -> str:
+    """A C identifier from a file name: 'team-1.c' -> 'team_1_tables'."""
+    stem = re.sub(r"[^0-9A-Za-z_]", "_", Path(path).stem) or "mirosot"
+    if stem[0].isdigit():
+        stem = "t_" + stem
+    return f"{stem}_tables"
+
+
+def c_source(data: bytes, name: str, header_name: str) -> tuple[str, str]:
+    """(FILE.c, FILE.h) texts holding `data` as `const uint8_t name[]` and `name_len`."""
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+        raise ValueError(f"{name!r} is not a C identifier")
+    digest = hashlib.sha256(data).hexdigest()
+    guard = f"{name.upper()}_H"
+    header = (
+        f"/* Generated by `mirosot export`: MiroSot engine tables ({len(data)} bytes,\n"
+        f" * sha256 {digest}). Do not edit; load with mirosot_tables_load(). */\n"
+        f"#ifndef {guard}\n#define {guard}\n\n#include <stdint.h>\n\n"
+        f"extern const uint8_t {name}[{len(data)}];\n"
+        f"extern const uint32_t {name}_len;\n\n#endif\n")
+    rows = []
+    for i in range(0, len(data), 16):
+        rows.append("    " + ", ".join(f"0x{b:02x}" for b in data[i:i + 16]) + ",")
+    source = (
+        f"/* Generated by `mirosot export` (sha256 {digest}). Do not edit. */\n"
+        f'#include "{header_name}"\n\n'
+        f"const uint8_t {name}[{len(data)}] = {{\n" + "\n".join(rows) + "\n};\n\n"
+        f"const uint32_t {name}_len = {len(data)}u;\n")
+    return source, header
+
+
+def write_c_source(data: bytes, path: str | Path) -> tuple[Path, Path]:
+    """Write FILE.c and FILE.h (same stem); returns both paths."""
+    c_path = Path(path)
+    if c_path.suffix != ".c":
+        raise ValueError(f"--c-source wants a .c file name, got {c_path}")
+    h_path = c_path.with_suffix(".h")
+    source, header = c_source(data, c_identifier(c_path), h_path.name)
+    c_path.write_text(source, encoding="ascii")
+    h_path.write_text(header, encoding="ascii")
+    return c_path, h_path
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    import os
+
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)

@@ -1,0 +1,218 @@
+"""Bad input: any finite (or non-finite) coordinates, any flags, any game state value, any
+frame counter -> wheel commands within the limits, on the C engine and the golden one;
+bad tables and malformed arrays -> clear errors."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from engine_strategies import frames, sequences, table_bytes
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import engine_c
+from engine_c._ffi import ffi, lib
+from engine_c.golden import engine as ge
+from engine_c.golden import tables as gt
+
+ANY_FLOAT = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(-1300, 1300),
+    st.floats(-1300, 1300),
+    st.sampled_from([0.0, -0.0, 1e308, -1e308, 5e-324, 6000.0, -6000.0, 6000.1, 2**31, 2**53]),
+)
+FLAG = st.one_of(st.sampled_from([0.0, 1.0, 1.0, 1.0, -1.0, 0.5, math.nan, math.inf]), ANY_FLOAT)
+STATE = st.one_of(st.sampled_from(sorted(engine_c.GAME_STATES)), st.integers(-(2**40), 2**40),
+                  st.integers(0, 12))
+ROWS = st.lists(st.tuples(FLAG, ANY_FLOAT, ANY_FLOAT, ANY_FLOAT), min_size=5, max_size=5)
+
+
+@pytest.fixture(scope="module")
+def engines() -> tuple[engine_c.Engine, engine_c.GoldenEngine]:
+    return engine_c.Engine(table_bytes("full1")), engine_c.GoldenEngine(table_bytes("full1"))
+
+
+@settings(max_examples=60)
+@given(st.lists(st.tuples(st.tuples(FLAG, ANY_FLOAT, ANY_FLOAT), ROWS, ROWS, STATE,
+                          st.one_of(st.none(), st.integers(0, 2**32 - 1))),
+                min_size=1, max_size=6))
+def test_wrapper_step_never_exceeds_limits(engines, frames_: list) -> None:  # noqa: ANN001
+    """The wrapper's quantisation takes any float, NaN and inf included."""
+    e, g = engines
+    e.reset()
+    g.reset()
+    for ball, ours, theirs, state, counter in frames_:
+        we = e.step(ball, np.array(ours), np.array(theirs), state, frame=counter)
+        wg = g.step(ball, np.array(ours), np.array(theirs), state, frame=counter)
+        assert we.shape == (5, 2) and we.dtype.kind == "i"
+        assert (we == wg).all()
+        assert np.abs(we).max() <= e.wheel_limit_mm_s
+        assert ((e.last_actions >= 0) & (e.last_actions <= 6)).all()
+        assert np.isfinite(e.last_features).all()
+
+
+@settings(max_examples=400)
+@given(st.lists(frames(), min_size=1, max_size=8))
+def test_c_step_any_int32_frame_within_limits(fs: list) -> None:
+    """Raw int32 frames (every field any value) straight into the C step."""
+    for kind in ("compact", "full1"):
+        t = _c_tables(kind)
+        lib.mirosot_engine_reset(t.e)
+        cmd = ffi.new("mirosot_commands_t *")
+        for f in fs:
+            assert lib.mirosot_engine_step(t.e, _c_frame(f), cmd) == 0
+            limit = t.e.wheel_limit
+            assert all(abs(cmd.wheel[i][k]) <= limit for i in range(5) for k in range(2))
+
+
+@settings(max_examples=15)
+@given(sequences(max_len=6))
+def test_golden_step_any_int32_frame_within_limits(seq: list) -> None:
+    code, view = gt.mirosot_tables_load(table_bytes("compact"))
+    g = ge.mirosot_engine_init(view)
+    for f in seq:
+        wheels = ge.mirosot_engine_step(g, f)
+        assert all(abs(v) <= g.wheel_limit for row in wheels for v in row)
+
+
+class _CT:
+    def __init__(self, kind: str) -> None:
+        self.data = table_bytes(kind)
+        self.buf = ffi.from_buffer("uint8_t[]", self.data)
+        self.t = ffi.new("mirosot_tables_t *")
+        assert lib.mirosot_tables_load(self.t, self.buf, len(self.data)) == 0
+        self.e = ffi.new("engine_t *")
+        assert lib.mirosot_engine_init(self.e, self.t) == 0
+
+
+_TABLES: dict[str, _CT] = {}
+
+
+def _c_tables(kind: str) -> _CT:
+    if kind not in _TABLES:
+        _TABLES[kind] = _CT(kind)
+    return _TABLES[kind]
+
+
+def _c_frame(f):  # noqa: ANN001, ANN202
+    from engine_strategies import c_frame
+
+    return c_frame(ffi, f)
+
+
+def test_null_pointers_are_refused() -> None:
+    t = _c_tables("compact")
+    cmd = ffi.new("mirosot_commands_t *")
+    fr = ffi.new("mirosot_frame_t *")
+    assert lib.mirosot_engine_step(ffi.NULL, fr, cmd) == lib.MIROSOT_ENGINE_ERR_NULL
+    assert lib.mirosot_engine_step(t.e, ffi.NULL, cmd) == lib.MIROSOT_ENGINE_ERR_NULL
+    assert lib.mirosot_engine_step(t.e, fr, ffi.NULL) == lib.MIROSOT_ENGINE_ERR_NULL
+    assert lib.mirosot_engine_init(ffi.NULL, t.t) == lib.MIROSOT_ENGINE_ERR_NULL
+    empty = ffi.new("mirosot_tables_t *")  # never loaded: no bytes
+    assert lib.mirosot_engine_init(ffi.new("engine_t *"), empty) == lib.MIROSOT_ENGINE_ERR_NULL
+
+
+@pytest.mark.parametrize("cls", [engine_c.Engine, engine_c.GoldenEngine])
+def test_bad_tables_raise_table_error(cls: type) -> None:
+    good = engine_c.default_tables()
+    bad_crc = bytearray(good)
+    bad_crc[100] ^= 0xFF
+    bad_version = bytearray(good)
+    bad_version[4] = 99
+    for data, words in ((good[:-10], "truncated"), (bytes(bad_crc), "CRC"),
+                        (bytes(bad_version), "version"), (b"", "truncated")):
+        with pytest.raises(engine_c.TableError, match=words):
+            cls(data)
+    with pytest.raises(TypeError):
+        cls(12345)
+
+
+def test_tables_from_a_path(tmp_path) -> None:  # noqa: ANN001
+    p = tmp_path / "t.bin"
+    p.write_bytes(table_bytes("full1"))
+    assert engine_c.Engine(p).wheel_limit_mm_s == engine_c.Engine(str(p)).wheel_limit_mm_s
+
+
+def test_malformed_arguments_raise_value_error() -> None:
+    e = engine_c.Engine()
+    ours = np.zeros((5, 4))
+    with pytest.raises(ValueError, match="ours"):
+        e.step((1, 0, 0), np.zeros((4, 4)), ours)
+    with pytest.raises(ValueError, match="ball"):
+        e.step((1, 0), ours, ours)
+    with pytest.raises(ValueError, match="unknown game state"):
+        e.step((1, 0, 0), ours, ours, "halftime")
+    with pytest.raises(ValueError):
+        e.batch_features(np.zeros((2, 3)), np.zeros((3, 2)), np.zeros((2, 5, 4)),
+                         np.zeros((2, 5, 4)))
+    with pytest.raises(ValueError, match="out"):
+        e.batch_features_q16(np.zeros((1, 3), np.int32), np.zeros((1, 2), np.int32),
+                             np.zeros((1, 5, 4), np.int32), np.zeros((1, 5, 4), np.int32),
+                             out=np.zeros((1, 4, 6), np.float64))
+
+
+def test_batch_entry_points_refuse_bad_counts() -> None:
+    t = _c_tables("compact")
+    buf = ffi.new("int32_t[64]")
+    assert lib.mirosot_batch_features(t.e, -1, buf, buf, buf, buf, buf) == -1
+    assert lib.mirosot_batch_features(t.e, 1, ffi.NULL, buf, buf, buf, buf) == -1
+    assert lib.mirosot_batch_rule_strengths(t.e, -5, buf, buf) == -1
+    assert lib.mirosot_batch_skill_commands(t.e, -1, buf, buf, buf, buf, buf, ffi.NULL, ffi.NULL,
+                                            buf) == -1
+    assert lib.mirosot_batch_features(t.e, 0, buf, buf, buf, buf, buf) == 0  # empty batch: fine
+
+
+@settings(max_examples=300)
+@given(st.tuples(FLAG, ANY_FLOAT, ANY_FLOAT), ROWS, ROWS, STATE, st.integers(0, 2**32 - 1))
+def test_c_quantiser_equals_the_documented_numpy_rule(ball, ours, theirs, state,  # noqa: ANN001
+                                                      counter: int) -> None:
+    """engine_c/host/quantize.c (Engine's fast path) == engine_c.quantize_frame (numpy)."""
+    host = pytest.importorskip("engine_c._host")
+    words = np.zeros(45, dtype=np.int32)
+    b, o, t = (np.ascontiguousarray(x, dtype=np.float64) for x in (ball, ours, theirs))
+    host.lib.mirosot_host_quantize(
+        host.ffi.from_buffer("double[]", b), host.ffi.from_buffer("double[]", o),
+        host.ffi.from_buffer("double[]", t), engine_c.game_state_code(state), counter,
+        host.ffi.cast("int32_t *", host.ffi.from_buffer(words)))
+    ref = engine_c.quantize_frame(ball, ours, theirs, state, counter)
+    assert words.tolist() == ref.astype(np.uint32).view(np.int32).tolist()
+
+
+PARAMS = st.fixed_dictionaries({
+    "wheel_speed_limit": st.floats(1.0, 10000.0),
+    "wheel_accel_limit": st.floats(1.0, 10000.0),
+    "decision_period": st.integers(1, 20).map(float),
+    "role_hysteresis": st.floats(0.0, 1000.0),
+    "rule_prune": st.sampled_from([0.0, 0.001, 0.3, 0.99]),
+    "selection_mode": st.sampled_from([0.0, 1.0]),
+    "ball_filter_gain": st.floats(0.001, 1.0),
+    "tau2": st.floats(0.01, 10.0),
+    "ofi_mindis": st.floats(0.01, 5000.0),
+}, optional={f"skill{i}": st.floats(-5000.0, 5000.0) for i in range(0, 48, 3)})
+
+
+@settings(max_examples=25)
+@given(PARAMS, st.lists(frames(), min_size=1, max_size=4))
+def test_any_valid_table_parameters_keep_commands_within_limits(params: dict, fs: list) -> None:
+    """Tables the loader accepts, with any parameter values in their ranges and any skill
+    slots: C == golden and every command within the table's wheel limit."""
+    from engine_c.tables import build_tables, read_tables
+
+    data = build_tables(read_tables(engine_c.default_tables()).consequents, params=params)
+    t = _CT.__new__(_CT)
+    t.data = data
+    t.buf = ffi.from_buffer("uint8_t[]", data)
+    t.t = ffi.new("mirosot_tables_t *")
+    assert lib.mirosot_tables_load(t.t, t.buf, len(data)) == 0
+    t.e = ffi.new("engine_t *")
+    assert lib.mirosot_engine_init(t.e, t.t) == 0
+    _, view = gt.mirosot_tables_load(data)
+    g = ge.mirosot_engine_init(view)
+    cmd = ffi.new("mirosot_commands_t *")
+    for f in fs:
+        lib.mirosot_engine_step(t.e, _c_frame(f), cmd)
+        wheels = ge.mirosot_engine_step(g, f)
+        assert [list(cmd.wheel[i]) for i in range(5)] == wheels
+        assert all(abs(v) <= g.wheel_limit for row in wheels for v in row)

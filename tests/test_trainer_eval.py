@@ -1,0 +1,142 @@
+"""`mirosot eval`: short matches with the C engine as on site; JSON keys and ranges,
+determinism for a seed, `--tables default`, the engine team, bad input."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import engine_c
+from host_trainer.engine_team import EngineTeam
+from host_trainer.evaluate import play_evaluation, resolve_opponents
+from mirosot.cli import main
+from sim.match import play_match
+from sim.team import Team
+
+KEYS = {"goals_for", "goals_against", "goal_diff_per_match", "win_rate", "possession",
+        "ball_in_opponent_half", "prediction_accuracy", "success"}
+
+
+def _eval_json(capsys: pytest.CaptureFixture[str], *args: str) -> dict:
+    assert main(["eval", *args, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_default_tables_json(capsys: pytest.CaptureFixture[str]) -> None:
+    out = _eval_json(capsys, "--tables", "default", "--opponent", "tier1", "--matches", "2",
+                     "--seed", "3", "--seconds", "10")
+    assert out["tables_sha256"] == hashlib.sha256(engine_c.default_tables()).hexdigest()
+    assert out["matches"] == 2 and out["seed"] == 3 and set(out["opponents"]) == {"tier1"}
+    m = out["opponents"]["tier1"]
+    assert KEYS <= set(m) and set(m["success"]) == {"clear", "intercept", "shoot", "pass"}
+    for key in ("win_rate", "possession", "ball_in_opponent_half"):
+        assert 0.0 <= m[key] <= 1.0
+    for v in m["success"].values():
+        assert v is None or 0.0 <= v <= 1.0
+    assert m["goal_diff_per_match"] == (m["goals_for"] - m["goals_against"]) / 2
+    # the default (expert, compact) table stores no PNN sample: nothing to predict with
+    assert m["prediction_accuracy"] is None
+    assert m["decisions"] > 0 and sum(m["episodes"].values()) > 0
+
+
+def test_same_seed_same_result_other_seed_other_play(tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["--opponent", "tier3", "--matches", "1", "--seconds", "10"]
+    a = _eval_json(capsys, *args, "--seed", "7")
+    b = _eval_json(capsys, *args, "--seed", "7")
+    c = _eval_json(capsys, *args, "--seed", "8")
+    assert a == b
+    assert a["opponents"] != c["opponents"]
+
+
+def test_exported_tables_and_all_opponents(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    from test_trainer_export import make_run
+
+    run = tmp_path / "run"
+    make_run(run, m=1)
+    table = tmp_path / "team.bin"
+    assert main(["export", str(run), "--out", str(table)]) == 0
+    capsys.readouterr()
+    quant = tmp_path / "q.json"
+    out = _eval_json(capsys, "--tables", str(table), "--opponent", "all", "--matches", "1",
+                     "--seconds", "5", "--quantize-report", str(quant))
+    assert list(out["opponents"]) == ["tier1", "tier2", "tier3", "tier4"]
+    assert out["tables_sha256"] == hashlib.sha256(table.read_bytes()).hexdigest()
+    for m in out["opponents"].values():
+        assert m["prediction_accuracy"] is not None and 0.0 <= m["prediction_accuracy"] <= 1.0
+    q = json.loads(quant.read_text())
+    assert q["decisions"] > 0 and q["agreement_given_posteriors"] >= 0.99
+
+
+def test_table1_text(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "--opponent", "tier2", "--matches", "1", "--seconds", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "Table 1" in text and "tier2" in text and "Intercept" in text
+
+
+def test_bad_input_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["eval", "--tables", str(tmp_path / "missing.bin"), "--seconds", "1"]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    broken = tmp_path / "broken.bin"
+    broken.write_bytes(engine_c.default_tables()[:-7])
+    assert main(["eval", "--tables", str(broken), "--seconds", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("mirosot eval:") and "code -2" in err  # the loader's ERR_TRUNCATED
+    assert main(["eval", "--opponent", "tier9", "--seconds", "1"]) == 2
+    assert main(["eval", "--matches", "0", "--seconds", "1"]) == 2
+    assert main(["eval", "--opponent", "tier1", "--seconds", "-3"]) == 2
+    with pytest.raises(ValueError):
+        resolve_opponents("")
+
+
+def test_engine_team_plays_as_on_site() -> None:
+    """One engine per match; match b's commands are what a lone engine answers to b's
+    frames; last_actions feed the replay."""
+    team = EngineTeam(record_decisions=True)
+    assert isinstance(team, Team)
+    res = play_match(team, "tier1", seconds=4.0, seed=2, batch=2)
+    assert res.recording is not None and len(res.recording) == res.frames
+    labels = np.array(res.recording.actions)[:, 0, 1:5]
+    assert labels.max() >= 1 and labels.max() <= 6  # field players' actions shown
+    assert np.all(np.array(res.recording.actions)[:, 0, 0] == 0)  # the keeper: no decision
+    log = team.log.arrays()
+    assert set(log["match"].tolist()) == {0, 1}
+    # a decision's recorded actions are the engine's policy on its recorded state
+    assert np.all((log["actions"] >= 0) & (log["actions"] <= 6))
+    assert np.all(log["states"] >= 0.0) and np.all(log["states"] <= 1.0)
+
+
+def test_engine_team_matches_lone_engines() -> None:
+    from sim.vision import VisionFrame
+
+    rng = np.random.default_rng(0)
+    team = EngineTeam()
+    team.reset(3, 0)
+    lone = [engine_c.Engine() for _ in range(3)]
+    for _ in range(12):
+        ours = np.concatenate((np.ones((3, 5, 1)), rng.uniform(-900, 900, (3, 5, 2)),
+                               rng.uniform(-3, 3, (3, 5, 1))), axis=2)
+        theirs = ours[:, ::-1].copy()
+        ball = np.concatenate((np.ones((3, 1)), rng.uniform(-900, 900, (3, 2))), axis=1)
+        frame = VisionFrame(ball, ours, theirs, np.ones(3, dtype=np.int64))
+        got = team.act(frame)
+        for b in range(3):
+            assert np.array_equal(got[b], lone[b].step(ball[b], ours[b], theirs[b], 1))
+            assert np.array_equal(team.last_actions[b], lone[b].last_actions)
+    with pytest.raises(ValueError):
+        team.act(VisionFrame(ball[:2], ours[:2], theirs[:2], np.ones(2, dtype=np.int64)))
+
+
+def test_play_evaluation_counts_add_up() -> None:
+    run = play_evaluation(engine_c.default_tables(), "tier4", 2, 11, seconds=8.0, record=True)
+    m = run.metrics
+    assert run.recording is not None and len(run.recording) == 8 * 60
+    assert m["goals_for"] + m["goals_against"] >= 0
+    assert 0.0 <= m["win_rate"] <= 1.0
+    for name, v in m["success"].items():
+        assert (v is None) == (m["episodes"][name] == 0)

@@ -1,0 +1,197 @@
+"""Export -> engine round trip: tables from a run's checkpoint, loaded and played by the
+C engine, decide as the float policy does; --compact; the generated C source."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import engine_c
+from engine_c.tables import read_tables
+from host_trainer.config import TrainConfig
+from host_trainer.evaluate import play_evaluation
+from host_trainer.export import (
+    Q_TARGET,
+    c_identifier,
+    default_consequents,
+    export_tables,
+    greedy_consequents,
+    load_run,
+    write_c_source,
+)
+from host_trainer.float_policy import FloatPolicy
+from host_trainer.quantize_report import agreement_report
+from host_trainer.train import Trainer
+from mirosot.cli import main
+
+ENGINE = Path(engine_c.__file__).parent
+
+
+def make_run(out: Path, seed: int = 0, m: int = 3, same_agents: bool = True,
+             selection: str = "eq26") -> Trainer:
+    """A checkpoint as a trained run writes it, with q of a trained table's scale (random,
+    so that no rule is a tie) and PNN samples near states the engine sees."""
+    cfg = TrainConfig(seed=seed, matches=1, trials=10, n_joint_teammates=m,
+                      decision_frames=4, selection=selection, pnn_sigma=0.3)
+    tr = Trainer(cfg, out)
+    rng = np.random.default_rng(seed)
+    q = rng.normal(0.0, 3.0, tr.learner.fq.q.shape[1:])
+    tr.learner.fq.q[:] = q[None] if same_agents else rng.normal(0.0, 3.0, tr.learner.fq.q.shape)
+    x = np.clip(rng.normal(0.45, 0.15, (60, 24)), 0.0, 1.0)
+    acts = rng.integers(1, 7, 60)
+    tr.learner.pnn.add(x, acts, rng.integers(0, 4, 60), np.full(60, 5.0), 1.0)
+    tr.learner.pnn.count_actions(rng.integers(1, 7, 500))
+    tr.learner.pnn.record_rewards(np.arange(1, 7), np.array([3.0, -2.0, 1.0, 0.5, -4.0, 2.0]))
+    tr.trial = 10
+    out.mkdir(parents=True, exist_ok=True)
+    tr.save()
+    return tr
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    d = tmp_path_factory.mktemp("run")
+    make_run(d)
+    return d
+
+
+def test_full_export_holds_the_run(run_dir: Path) -> None:
+    data, summary = export_tables(run_dir)
+    t = read_tables(data)
+    run = load_run(run_dir)
+    assert t.n_joint_teammates == 3 and t.q_values is not None
+    scale = summary["q_scale"]
+    assert scale > 0 and np.abs(t.q_values).max() == pytest.approx(Q_TARGET, abs=1e-4)
+    # q block 1:1 with the trainer's layout, scaled, within half an LSB
+    np.testing.assert_allclose(t.q_values, scale * run.shared_q.reshape(729, -1),
+                               atol=0.5 / 65536 + 1e-12)
+    assert [s.shape[0] for s in t.pnn_samples] == [int(v) for v in run.pnn.n]
+    np.testing.assert_allclose(np.concatenate(t.pnn_samples),
+                               np.concatenate(run.pnn.stored()), atol=0.5 / 65536)
+    assert t.pnn_class_counts.tolist() == run.pnn.class_count.tolist()
+    np.testing.assert_allclose(t.pnn_losses, run.pnn.losses(), atol=0.5 / 65536)
+    p = t.params
+    assert p["decision_period"] == 4 and p["selection_mode"] == 0
+    assert p["pnn_sigma"] == pytest.approx(0.3, abs=1e-4)
+    assert p["rule_prune"] == pytest.approx(run.config.rule_prune, abs=1e-4)
+    engine_c.Engine(data)  # the C loader accepts it
+
+
+def test_engine_decides_as_the_float_policy(run_dir: Path) -> None:
+    """Recorded states of a short match: the fixed-point decision vs the float policy."""
+    data, _ = export_tables(run_dir)
+    played = play_evaluation(data, "tier2", 1, 5, seconds=10.0)
+    assert len(played.log) > 50
+    rep = agreement_report(FloatPolicy.from_run(run_dir), [played.log])
+    assert rep["decisions"] > 200
+    # the policy stage (strengths, Eq 12-13 marginalisation, Eq 15/26) within 1 %
+    assert rep["agreement_given_posteriors"] >= 0.99
+    # end to end the fixed-point PNN's posteriors differ where class densities fall
+    # below Q16 resolution (docs/training.md, "Export and evaluation"): reported, with
+    # the posterior error, not bounded here
+    assert rep["agree"] <= rep["decisions"]
+    assert set(rep["posterior_error"]) == {"p50", "p90", "p99", "max"}
+
+
+def test_compact_export_is_the_greedy_consequents(run_dir: Path) -> None:
+    data, summary = export_tables(run_dir, compact=True)
+    t = read_tables(data)
+    assert t.q_values is None and summary["form"] == "compact"
+    run = load_run(run_dir)
+    flat = run.shared_q.reshape(729, -1)
+    # the own action of the maximum joint action, rule by rule (Sect. 2.3)
+    want = np.argmax(flat, axis=1) // 216 + 1
+    assert t.consequents.tolist() == want.tolist()
+    played = play_evaluation(data, "tier1", 1, 2, seconds=10.0)
+    rep = agreement_report(FloatPolicy.from_run(run_dir, compact=True), [played.log])
+    assert rep["agreement"] >= 0.99
+
+
+def test_greedy_consequents_hand_case() -> None:
+    q = np.zeros((729, 6, 36))
+    q[5, 2, 7] = 1.0  # rule 5: best joint action has own action 3
+    q[6, :, :] = -1.0
+    q[6, 4, 0] = -0.5  # rule 6: all negative, the largest is own action 5
+    q[7, 1, 3] = q[7, 3, 3] = 2.0  # rule 7: a tie goes to the lower action (2)
+    fallback = default_consequents()
+    got = greedy_consequents(q, fallback)
+    assert (got[5], got[6], got[7]) == (3, 5, 2)
+    untouched = [j for j in range(729) if j not in (5, 6, 7)]
+    assert got[untouched].tolist() == fallback[untouched].tolist()  # constant q: expert rule
+
+
+def test_agents_that_differ_export_their_mean(tmp_path: Path) -> None:
+    make_run(tmp_path, seed=3, m=1, same_agents=False)
+    data, summary = export_tables(tmp_path, scale_q=False)
+    run = load_run(tmp_path)
+    assert summary["agent_spread"] > 0 and summary["q_scale"] == 1.0
+    np.testing.assert_allclose(read_tables(data).q_values,
+                               run.q.mean(axis=0).reshape(729, 36), atol=0.5 / 65536)
+
+
+def test_qmax_run_exports_selection_mode(tmp_path: Path) -> None:
+    make_run(tmp_path, seed=4, m=1, selection="qmax")
+    data, _ = export_tables(tmp_path)
+    assert read_tables(data).params["selection_mode"] == 1
+    played = play_evaluation(data, "tier1", 1, 1, seconds=8.0)
+    rep = agreement_report(FloatPolicy.from_run(tmp_path), [played.log])
+    assert rep["agreement_given_posteriors"] >= 0.99
+
+
+def test_cli_export_and_bad_input(run_dir: Path, tmp_path: Path,
+                                  capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "team.bin"
+    assert main(["export", str(run_dir), "--out", str(out), "--compact"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["form"] == "compact" and out.stat().st_size == summary["bytes"]
+    engine_c.Engine(out.read_bytes())
+    # no run there, an empty directory, a corrupted checkpoint: clear errors, exit 2
+    assert main(["export", str(tmp_path / "nope"), "--out", str(out)]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["export", str(empty), "--out", str(out)]) == 2
+    assert "no checkpoint" in capsys.readouterr().err
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "checkpoint.npz").write_bytes(b"not a zip file")
+    assert main(["export", str(bad), "--out", str(out)]) == 2
+    assert "not a readable checkpoint" in capsys.readouterr().err
+
+
+def test_c_identifier() -> None:
+    assert c_identifier("out/team-1.c") == "team_1_tables"
+    assert c_identifier("9x.c") == "t_9x_tables"
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="needs gcc")
+def test_c_source_compiles_links_and_loads(run_dir: Path, tmp_path: Path) -> None:
+    data, _ = export_tables(run_dir, compact=True)
+    c_path, h_path = write_c_source(data, tmp_path / "team.c")
+    assert h_path.name == "team.h"
+    (tmp_path / "main.c").write_text(
+        '#include <stdio.h>\n#include "team.h"\n#include "tables.h"\n'
+        "int main(void) {\n  mirosot_tables_t t;\n"
+        "  int rc = mirosot_tables_load(&t, team_tables, team_tables_len);\n"
+        '  printf("%d %u\\n", rc, (unsigned)team_tables_len);\n  return rc == 0 ? 0 : 1;\n}\n')
+    flags = ["-std=c99", "-Wall", "-Wextra", "-Werror", "-iquote", str(ENGINE / "csrc"),
+             "-I", str(tmp_path)]
+    lib = ENGINE / "build" / "libmirosot.a"
+    sources = sorted((ENGINE / "csrc").glob("*.c"))
+    fresh = lib.is_file() and all(lib.stat().st_mtime >= s.stat().st_mtime
+                                  for s in [*sources, *(ENGINE / "csrc").glob("*.h")])
+    link = [str(lib)] if fresh else [str(s) for s in sources]  # the Makefile's lib if current
+    exe = tmp_path / "load_tables"
+    cmd = ["gcc", *flags, str(tmp_path / "main.c"), str(c_path), *link, "-o", str(exe)]
+    build = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert build.returncode == 0, build.stderr
+    ran = subprocess.run([str(exe)], capture_output=True, text=True, timeout=30)
+    assert ran.returncode == 0 and ran.stdout.split() == ["0", str(len(data))]
+    # the array holds the very bytes of the .bin
+    body = c_path.read_text().split("{", 1)[1].split("}", 1)[0]
+    assert bytes(int(v, 16) for v in body.replace("\n", "").split(",") if v.strip()) == data
