@@ -5,6 +5,18 @@ N = 10, both teams together), the ball as `(B, 2)`. Nothing loops over matches
 or robots; the only Python loops run over a fixed, small number of sub-steps
 or resolution passes. docs/sim.md describes the model and its choices.
 
+Speed: `step_physics` copies the state once into robot-major work arrays
+((3, N, B) poses, (2, N, B) wheels, (2, B) ball; x and y go through each numpy
+call together) and runs expensive work only where it can matter, found by
+cheap conservative tests: wall projection for robots near a wall, exact
+pair separation for matches with two centres closer than the contact
+distance, ball contacts for matches whose ball can reach a robot (per frame,
+then per sub-step by the triangle inequality), unblocking for trapped
+matches. Each shortcut skips only work whose result is known (a body in free
+space stays where it is; a ball out of reach has depth < -1 mm), and the kept
+work uses the same operations in the same order, so the results are bit for
+bit those of the plain full-batch code run one match at a time (tested).
+
 The free space of a body is the field rectangle (shrunk by the body's extent,
 cut by the four 45-degree corner triangles) united with the two goal boxes
 (open mouths in the goal-line walls, GOAL_DEPTH deep). A body outside both
@@ -33,6 +45,18 @@ SEPARATION_SLACK_MM = 1e-6
 ROBOT_RESOLVE_PASSES = 4
 BALL_CONTACT_PASSES = 2
 REVERT_PASSES = 10
+TWO_PI = 2.0 * np.pi
+# np.sinc's stand-in for 0 (it evaluates sin(y)/y at y = eps there).
+_SINC_EPS = float(np.finfo(float).eps)
+# Cheap "clear of the walls" tests use the largest extents a body can have plus this
+# margin (far above float rounding), so that they never pass a body the exact test fails.
+_SCREEN_MARGIN_MM = 1e-6
+_ROBOT_REACH_WALL = field.ROBOT_HALF * SQRT2 + _SCREEN_MARGIN_MM  # max of h(|c|+|s|)
+_ROBOT_REACH_CORNER = 2.0 * field.ROBOT_HALF + _SCREEN_MARGIN_MM  # max of sqrt2 * support
+# A ball centre farther than this from a robot centre cannot touch its square.
+_TOUCH_REACH = field.BALL_RADIUS + field.ROBOT_HALF * SQRT2 + TOUCH_DISTANCE_MM + 1e-6
+# Pairs of robots closer than this (squared) are checked for overlap exactly.
+_PAIR_SCREEN_SQ = (ROBOT_PAIR_DISTANCE + 1e-3) ** 2
 
 
 @dataclass(frozen=True)
@@ -107,6 +131,21 @@ def in_free_space(
     return in_field | in_goal
 
 
+def wrap_angle(angle: np.ndarray) -> np.ndarray:
+    """Angle(s) wrapped into [-pi, pi)."""
+    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _wrap_in_place(angle: np.ndarray) -> None:
+    """`wrap_angle` in place, bit for bit: the float remainder is only evaluated where the
+    shifted angle leaves [0, 2 pi) (elsewhere it is the identity), which is rare and slow."""
+    np.add(angle, np.pi, out=angle)
+    outside = (angle < 0.0) | (angle >= TWO_PI)
+    if outside.any():
+        np.remainder(angle, TWO_PI, out=angle, where=outside)
+    np.subtract(angle, np.pi, out=angle)
+
+
 def drive(
     poses: np.ndarray, wheels: np.ndarray, commands: np.ndarray, config: SimConfig
 ) -> None:
@@ -115,29 +154,61 @@ def drive(
 
     poses (B, N, 3), wheels (B, N, 2), commands (B, N, 2) finite.
     """
+    bots = _Robots(poses, wheels)
+    _drive(bots, commands, config)
+    bots.store(poses, wheels)
+
+
+def _drive(bots: _Robots, commands: np.ndarray, config: SimConfig) -> None:
+    """`drive` on the robot-major work arrays, in place. The wheel ramp runs sub-step by
+    sub-step; the arc of every sub-step (sinc, mid headings, cos/sin) is then evaluated for
+    all sub-steps in one call each, and the sums are taken in the sub-steps' order, so the
+    result has the bits of the plain sub-step loop (tested)."""
     vmax = config.wheel_speed_max_mm_s
-    target = np.clip(commands, -vmax, vmax)
+    target = np.empty_like(bots.wheels)
+    np.maximum(commands.transpose(2, 1, 0), -vmax, out=target)  # np.clip, without its
+    np.minimum(target, vmax, out=target)  # wrapper's cost
     dt = config.sub_dt
-    dv_max = config.wheel_accel_max_mm_s2 * dt
-    base = config.wheel_base_mm
-    for _ in range(config.substeps):
-        wheels += np.clip(target - wheels, -dv_max, dv_max)
-        v = 0.5 * (wheels[..., 0] + wheels[..., 1])
-        dtheta = (wheels[..., 1] - wheels[..., 0]) * (dt / base)
-        half = 0.5 * dtheta
-        # Exact arc: chord length v*dt*sin(half)/half along the mid heading (np.sinc is
-        # sin(pi x)/(pi x), so it handles the straight line half = 0 without a branch).
-        chord = v * dt * np.sinc(half / np.pi)
-        heading = poses[..., 2] + half
-        poses[..., 0] += chord * np.cos(heading)
-        poses[..., 1] += chord * np.sin(heading)
-        poses[..., 2] += dtheta
-    poses[..., 2] = wrap_angle(poses[..., 2])
-
-
-def wrap_angle(angle: np.ndarray) -> np.ndarray:
-    """Angle(s) wrapped into [-pi, pi)."""
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi
+    dv = config.wheel_accel_max_mm_s2 * dt
+    # v dt = 0.5 (vl + vr) dt; scaling by 0.5 is exact, so one constant gives the same bits.
+    v_scale = 0.5 * dt
+    turn_scale = dt / config.wheel_base_mm
+    wheels, wl, wr = bots.wheels, bots.wheels[0], bots.wheels[1]
+    xy, th = bots.state[:2], bots.state[2]
+    steps = config.substeps
+    change = np.empty_like(wheels)
+    chord = np.empty((steps,) + th.shape)
+    dtheta = np.empty_like(chord)
+    for k in range(steps):
+        np.subtract(target, wheels, out=change)
+        np.maximum(change, -dv, out=change)
+        np.minimum(change, dv, out=change)
+        wheels += change
+        np.add(wl, wr, out=chord[k])
+        np.subtract(wr, wl, out=dtheta[k])
+    chord *= v_scale
+    dtheta *= turn_scale
+    half = dtheta * 0.5
+    # Exact arc: chord v dt sin(h)/h along the mid heading, h = dtheta / 2. The sinc is
+    # evaluated as np.sinc(h / pi) does (same operations, so the same bits): no branch and
+    # no cancellation at h = 0.
+    arg = half / np.pi
+    arg *= np.pi
+    np.copyto(arg, _SINC_EPS, where=arg == 0.0)
+    sinc = np.sin(arg)
+    sinc /= arg
+    chord *= sinc
+    mid = arg  # reused: the mid heading of each sub-step, theta accumulated in order
+    for k in range(steps):
+        np.add(th, half[k], out=mid[k])
+        th += dtheta[k]
+    trig = np.empty((steps, 2) + th.shape)
+    np.cos(mid, out=trig[:, 0])
+    np.sin(mid, out=trig[:, 1])
+    trig *= chord[:, None]
+    for k in range(steps):
+        xy += trig[k]
+    _wrap_in_place(th)
 
 
 def _pairs(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -152,13 +223,16 @@ def _pairs(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 _PAIRS = {10: _pairs(10)}
 
 
+def _pair_tables(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if n not in _PAIRS:
+        _PAIRS[n] = _pairs(n)
+    return _PAIRS[n]
+
+
 def _pair_geometry(poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Per pair (B, P): offset x, offset y from the first robot to the second, distance,
     overlap of the contact circles (positive = overlapping)."""
-    n = poses.shape[1]
-    if n not in _PAIRS:
-        _PAIRS[n] = _pairs(n)
-    first, second, _ = _PAIRS[n]
+    first, second, _ = _pair_tables(poses.shape[1])
     x = poses[..., 0]
     y = poses[..., 1]
     dx = x[:, second] - x[:, first]
@@ -171,7 +245,7 @@ def robot_pair_overlaps(poses: np.ndarray, tol: float = 1e-6) -> np.ndarray:
     """(B, N) True for robots whose contact circle overlaps another's by more than `tol` mm."""
     _, _, _, overlap = _pair_geometry(poses)
     bad = (overlap > tol).astype(float)
-    _, _, incidence = _PAIRS[poses.shape[1]]
+    _, _, incidence = _pair_tables(poses.shape[1])
     return (bad @ np.abs(incidence)) > 0.0
 
 
@@ -181,45 +255,151 @@ def robots_clear_of_walls(poses: np.ndarray, geom: Geometry, tol: float = 1e-6) 
     return in_free_space(poses[..., 0], poses[..., 1], extent, support, geom, tol)
 
 
-def _push_robots_to_walls(poses: np.ndarray, geom: Geometry) -> None:
-    extent, support = robot_extents(poses[..., 2])
-    x, y, _ = project_to_free_space(poses[..., 0], poses[..., 1], extent, support, geom)
-    poses[..., 0] = x
-    poses[..., 1] = y
+class _Robots:
+    """Robot-major work arrays of one frame: `state` (3, N, B) rows x, y, theta now,
+    `start` the same at the frame's start, `wheels` (2, N, B) left/right, and cos/sin and
+    the wall extents of the headings (constant while robots are only pushed). `x`, `y`,
+    `th`, `x0`, ... are views of rows of these."""
+
+    def __init__(self, poses: np.ndarray, wheels: np.ndarray) -> None:
+        self.start = np.ascontiguousarray(poses.transpose(2, 1, 0))
+        self.state = self.start.copy()
+        self.wheels = np.ascontiguousarray(wheels.transpose(2, 1, 0))
+        self.x0, self.y0, self.th0 = self.start
+        self.x, self.y, self.th = self.state
+        self.wl, self.wr = self.wheels
+        # Set by `headings` (reading them before is an AttributeError, not stale data).
+        self.c: np.ndarray
+        self.s: np.ndarray
+        self.extent: np.ndarray
+        self.support: np.ndarray
+
+    def headings(self) -> None:
+        """cos, sin and the wall extents of the current headings (see `robot_extents`)."""
+        cs = np.empty((2,) + self.th.shape)
+        np.cos(self.th, out=cs[0])
+        np.sin(self.th, out=cs[1])
+        self.c, self.s = cs
+        ac, as_ = np.abs(cs)
+        self.extent = np.add(ac, as_)
+        self.extent *= field.ROBOT_HALF
+        self.support = np.maximum(ac, as_, out=ac)
+        self.support *= field.ROBOT_HALF * SQRT2
+
+    def store(self, poses: np.ndarray, wheels: np.ndarray) -> None:
+        """Write the work arrays back into the (B, N, 3) poses and (B, N, 2) wheels."""
+        poses[...] = self.state.transpose(2, 1, 0)
+        wheels[...] = self.wheels.transpose(2, 1, 0)
 
 
-def _separate_robots(poses: np.ndarray, dx: np.ndarray, dy: np.ndarray, dist: np.ndarray,
-                     overlap: np.ndarray) -> None:
-    """One Jacobi pass: every overlapping pair moves apart by half the overlap each."""
+def _robots_to_walls(bots: _Robots, geom: Geometry, cols: np.ndarray | None) -> None:
+    """Project robots (of the match columns `cols`, or all) out of the walls, in place.
+
+    A cheap test with the largest possible extents passes nearly every robot; only the
+    rest go through `project_to_free_space` (which leaves a robot in free space exactly
+    where it is, so skipping them changes no bit)."""
+    x, y = bots.x, bots.y
+    if cols is not None:
+        x, y = x[:, cols], y[:, cols]
+    ax = np.abs(x)
+    ay = np.abs(y)
+    clear = ax <= geom.half_length - _ROBOT_REACH_WALL
+    clear &= ay <= geom.half_width - _ROBOT_REACH_WALL
+    ax += ay
+    clear &= ax <= geom.half_length + geom.half_width - geom.corner - _ROBOT_REACH_CORNER
+    rows, sub = np.nonzero(~clear)
+    if rows.size == 0:
+        return
+    idx = sub if cols is None else cols[sub]
+    px, py, _ = project_to_free_space(bots.x[rows, idx], bots.y[rows, idx],
+                                      bots.extent[rows, idx], bots.support[rows, idx], geom)
+    bots.x[rows, idx] = px
+    bots.y[rows, idx] = py
+
+
+def _pair_offsets(xy: np.ndarray) -> np.ndarray:
+    """(2, P, k) offsets from the first robot of each pair to the second, for positions
+    (2, N, k). A product with the +-1 incidence matrix: each sum has two non-zero terms, so
+    it is exactly x[second] - x[first] (the same bits), and far cheaper than two gathers."""
+    _, _, incidence = _pair_tables(xy.shape[1])
+    return incidence @ xy
+
+
+def _overlapping_matches(xy: np.ndarray) -> np.ndarray:
+    """Column indices of (2, N, B) robot positions where some pair of contact circles may
+    overlap (centres closer than the contact distance plus a margin): a superset of the
+    matches with an overlap, found without square roots."""
+    d = _pair_offsets(xy)
+    d *= d
+    sq = np.add(d[0], d[1], out=d[0])
+    return np.flatnonzero((sq < _PAIR_SCREEN_SQ).any(axis=0))
+
+
+# Direction used for coincident centres (second robot to +x), per component.
+_COINCIDENT_U = np.array([1.0, 0.0]).reshape(2, 1, 1)
+
+
+def _separation_pass(bots: _Robots, cols: np.ndarray) -> np.ndarray:
+    """In the match columns `cols`: find overlaps; where a match has one (> 1e-6 mm), every
+    overlapping pair moves apart by half the overlap each (one Jacobi pass). Returns the
+    columns that had an overlap (and so were pushed)."""
+    _, _, incidence = _pair_tables(bots.x.shape[0])
+    xy = bots.state[:2, :, cols]
+    d = _pair_offsets(xy)
+    sq = d * d
+    dist = np.sqrt(sq[0] + sq[1])
+    overlap = ROBOT_PAIR_DISTANCE - dist
+    has = (overlap > 1e-6).any(axis=0)
+    if not has.all():
+        keep = np.flatnonzero(has)
+        if keep.size == 0:
+            return keep
+        cols = cols[keep]
+        xy, d = xy[:, :, keep], d[:, :, keep]
+        dist, overlap = dist[:, keep], overlap[:, keep]
     push = np.where(overlap > 0.0, 0.5 * overlap + SEPARATION_SLACK_MM, 0.0)
     apart = dist > 1e-9
     safe = np.where(apart, dist, 1.0)
     # Coincident centres separate along x (second robot to +x) so the pass is deterministic.
-    ux = np.where(apart, dx / safe, 1.0)
-    uy = np.where(apart, dy / safe, 0.0)
-    _, _, incidence = _PAIRS[poses.shape[1]]
+    pushed = np.where(apart, d / safe, _COINCIDENT_U)
+    pushed *= push
     # Each pair pushes its second robot along u and its first against u.
-    poses[..., 0] += (push * ux) @ incidence
-    poses[..., 1] += (push * uy) @ incidence
+    bots.x[:, cols] = xy[0] + (pushed[0].T @ incidence).T
+    bots.y[:, cols] = xy[1] + (pushed[1].T @ incidence).T
+    return cols
 
 
-def resolve_robots(poses: np.ndarray, previous: np.ndarray, geom: Geometry) -> np.ndarray:
-    """Push robots out of walls and each other in place; a robot that still overlaps after
-    the passes goes back to its previous (legal) pose. Returns the (B, N) reverted mask."""
-    reverted = np.zeros(poses.shape[:2], dtype=bool)
-    for _ in range(ROBOT_RESOLVE_PASSES):
-        _push_robots_to_walls(poses, geom)
-        dx, dy, dist, overlap = _pair_geometry(poses)
-        if not (overlap > 1e-6).any():
+def _resolve_robots(bots: _Robots, geom: Geometry) -> np.ndarray:
+    """Push robots out of walls and each other in place (per match: up to
+    ROBOT_RESOLVE_PASSES Jacobi passes while it has an overlap); a robot still overlapping
+    after the passes goes back to its start-of-frame pose. Returns the (N, B) reverted mask.
+    """
+    n, b = bots.x.shape
+    reverted = np.zeros((n, b), dtype=bool)
+    _robots_to_walls(bots, geom, None)
+    cols = _overlapping_matches(bots.state[:2])
+    for k in range(ROBOT_RESOLVE_PASSES):
+        if k > 0:
+            _robots_to_walls(bots, geom, cols)
+        if cols.size == 0:
             return reverted
-        _separate_robots(poses, dx, dy, dist, overlap)
-    _push_robots_to_walls(poses, geom)
+        cols = _separation_pass(bots, cols)
+    if cols.size == 0:
+        return reverted
+    _robots_to_walls(bots, geom, cols)
+    # Matches still unresolved: revert robots that overlap until none does (at worst all
+    # of them are back at their legal start poses).
+    poses = bots.state[:, :, cols].transpose(2, 1, 0).copy()  # (k, N, 3)
+    start = bots.start[:, :, cols].transpose(2, 1, 0)
+    back = np.zeros(poses.shape[:2], dtype=bool)
     for _ in range(REVERT_PASSES):
-        bad = robot_pair_overlaps(poses) & ~reverted
+        bad = robot_pair_overlaps(poses) & ~back
         if not bad.any():
             break
-        poses[bad] = previous[bad]
-        reverted |= bad
+        poses[bad] = start[bad]
+        back |= bad
+    bots.state[:, :, cols] = poses.transpose(2, 1, 0)
+    reverted[:, cols] = back.T
     return reverted
 
 
@@ -236,6 +416,23 @@ def ball_robot_contact(
     depth, nx, ny, qx, qy = _contact(ball[:, 0:1], ball[:, 1:2], poses[..., 0], poses[..., 1],
                                      c, s)
     return depth, np.stack((nx, ny), axis=-1), np.stack((qx, qy), axis=-1)
+
+
+def _square_depth(ball: np.ndarray, poses: np.ndarray) -> np.ndarray:
+    """(B, N) depth of `ball_robot_contact` alone (the same operations, so the same bits,
+    without the normals and closest points)."""
+    h = field.ROBOT_HALF
+    c = np.cos(poses[..., 2])
+    s = np.sin(poses[..., 2])
+    dx = ball[:, 0:1] - poses[..., 0]
+    dy = ball[:, 1:2] - poses[..., 1]
+    lx = c * dx + s * dy
+    ly = c * dy - s * dx
+    ox = lx - np.minimum(np.maximum(lx, -h), h)
+    oy = ly - np.minimum(np.maximum(ly, -h), h)
+    dist = np.sqrt(ox * ox + oy * oy)
+    inside = field.BALL_RADIUS + np.minimum(h - np.abs(lx), h - np.abs(ly))
+    return np.where(dist > 1e-9, field.BALL_RADIUS - dist, inside)
 
 
 def _contact(
@@ -287,119 +484,239 @@ def contact_depth(bx: np.ndarray, by: np.ndarray, px: np.ndarray, py: np.ndarray
     return np.where(dist > 1e-9, field.BALL_RADIUS - dist, inside_depth)
 
 
-def _bounce(vel: np.ndarray, normal: np.ndarray, surface_vel: np.ndarray | None,
-            restitution: float, active: np.ndarray) -> None:
-    """Reflect the normal part of the ball's velocity relative to a surface, in place."""
-    rel = vel if surface_vel is None else vel - surface_vel
-    vn = np.sum(rel * normal, axis=-1)
-    hit = active & (vn < 0.0)
-    vel -= np.where(hit, (1.0 + restitution) * vn, 0.0)[:, None] * normal
+def _stacked_depth(ball_xy: np.ndarray, xy: np.ndarray, c: np.ndarray,
+                   s: np.ndarray) -> np.ndarray:
+    """`contact_depth` for a ball (2, n) against squares at xy (2, N, n) turned by (c, s)
+    (N, n): the same operations in the same order (so the same bits), with x and y going
+    through each call together (a third fewer numpy calls)."""
+    h = field.ROBOT_HALF
+    d = ball_xy[:, None, :] - xy  # (dx, dy)
+    cd = c * d  # (c dx, c dy)
+    sd = s * d  # (s dx, s dy)
+    local = np.empty_like(d)
+    np.add(cd[0], sd[1], out=local[0])  # c dx + s dy
+    np.subtract(cd[1], sd[0], out=local[1])  # c dy - s dx
+    np.abs(local, out=local)
+    out = local - h
+    np.maximum(out, 0.0, out=out)
+    out *= out
+    dist = np.sqrt(np.add(out[0], out[1], out=out[0]))
+    inside_depth = field.BALL_RADIUS + h - np.maximum(local[0], local[1], out=local[0])
+    return np.where(dist > 1e-9, field.BALL_RADIUS - dist, inside_depth)
 
 
-def _move_ball(ball_pos: np.ndarray, ball_vel: np.ndarray, dt: float, decel: float) -> None:
+def _bounce_gain(rx: np.ndarray, ry: np.ndarray, nx: np.ndarray, ny: np.ndarray,
+                 restitution: float) -> np.ndarray:
+    """A bounce on components: the velocity change along the normal (v -= gain n) for a
+    relative velocity (rx, ry), with the same operations (so the same bits)."""
+    vn = rx * nx + ry * ny
+    return np.where(vn < 0.0, (1.0 + restitution) * vn, 0.0)
+
+
+class _Ball:
+    """Ball position `pos` and velocity `vel` of every match as contiguous (2, B) rows
+    (`x`, `y`, `vx`, `vy` are views of them)."""
+
+    def __init__(self, pos: np.ndarray, vel: np.ndarray) -> None:
+        self.pos = np.ascontiguousarray(pos.T)
+        self.vel = np.ascontiguousarray(vel.T)
+        self.x, self.y = self.pos
+        self.vx, self.vy = self.vel
+
+    def store(self, pos: np.ndarray, vel: np.ndarray) -> None:
+        pos[...] = self.pos.T
+        vel[...] = self.vel.T
+
+    def speed(self) -> np.ndarray:
+        """(B,) |v| (the same operations as np.sqrt(np.sum(v * v, axis=1)) on (B, 2))."""
+        sq = self.vel * self.vel
+        return np.sqrt(np.add(sq[0], sq[1], out=sq[0]))
+
+
+def _roll(ball: _Ball, dt: float, decel: float) -> None:
     """Rolling friction: constant deceleration, integrated exactly over dt, in place."""
-    speed = np.sqrt(np.sum(ball_vel * ball_vel, axis=1))
-    moving = speed > 0.0
-    unit = ball_vel / np.where(moving, speed, 1.0)[:, None]
+    speed = ball.speed()
+    unit = ball.vel / np.where(speed > 0.0, speed, 1.0)
     stops = speed <= decel * dt
     stop_travel = speed * speed / (2.0 * decel) if decel > 0 else speed * dt
     travel = np.where(stops, stop_travel, speed * dt - 0.5 * decel * dt * dt)
-    ball_pos += unit * travel[:, None]
-    ball_vel[:] = unit * np.where(stops, 0.0, speed - decel * dt)[:, None]
+    ball.pos += unit * travel
+    np.multiply(unit, np.where(stops, 0.0, speed - decel * dt), out=ball.vel)
 
 
-def _ball_off_walls(ball_pos: np.ndarray, ball_vel: np.ndarray, restitution: float,
-                    geom: Geometry) -> None:
-    """Ball back into free space with a bounce off the wall it hit, in place."""
+def _ball_off_walls(ball: _Ball, restitution: float, geom: Geometry) -> None:
+    """Ball back into free space with a bounce off the wall it hit, in place. Balls that a
+    cheap test finds clear of every wall are left alone (the projection would not move
+    them)."""
     r = field.BALL_RADIUS
-    x, y, moved = project_to_free_space(ball_pos[:, 0], ball_pos[:, 1], r, r, geom)
+    ax = np.abs(ball.x)
+    ay = np.abs(ball.y)
+    clear = ax <= geom.half_length - r - _SCREEN_MARGIN_MM
+    clear &= ay <= geom.half_width - r - _SCREEN_MARGIN_MM
+    ax += ay
+    clear &= ax <= (geom.half_length + geom.half_width - geom.corner - SQRT2 * r
+                    - _SCREEN_MARGIN_MM)
+    idx = np.flatnonzero(~clear)
+    if idx.size == 0:
+        return
+    bx = ball.x[idx]
+    by = ball.y[idx]
+    x, y, moved = project_to_free_space(bx, by, r, r, geom)
     if not moved.any():
         return
-    shift = np.stack((x, y), axis=1) - ball_pos
-    norm = np.sqrt(np.sum(shift * shift, axis=1))
-    wall_n = shift / np.where(norm > 0.0, norm, 1.0)[:, None]
-    ball_pos[:, 0] = x
-    ball_pos[:, 1] = y
-    _bounce(ball_vel, wall_n, None, restitution, moved)
+    idx, bx, by, x, y = idx[moved], bx[moved], by[moved], x[moved], y[moved]
+    sx = x - bx
+    sy = y - by
+    norm = np.sqrt(sx * sx + sy * sy)
+    norm = np.where(norm > 0.0, norm, 1.0)
+    ball.x[idx] = x
+    ball.y[idx] = y
+    vx = ball.vx[idx]
+    vy = ball.vy[idx]
+    nx = sx / norm
+    ny = sy / norm
+    gain = _bounce_gain(vx, vy, nx, ny, restitution)
+    ball.vx[idx] = vx - gain * nx
+    ball.vy[idx] = vy - gain * ny
 
 
-def ball_step(
-    ball_pos: np.ndarray,
-    ball_vel: np.ndarray,
-    poses: np.ndarray,
-    robot_vel: np.ndarray,
-    robot_omega: np.ndarray,
-    config: SimConfig,
-    geom: Geometry,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Advance the ball one frame in place against robots standing at `poses`.
+def _cap_speed(ball: _Ball, vmax: float) -> None:
+    speed = ball.speed()
+    over = np.flatnonzero(speed > vmax)
+    if over.size:
+        ball.vel[:, over] *= vmax / speed[over]
 
-    robot_vel (B, N, 2) and robot_omega (B, N) are the robots' velocities over the
-    frame (what a pushed ball is given). Returns (touch (B, N) bool, trapped (B,) bool):
+
+class _NearRobots:
+    """The robots of the matches whose ball can reach one of them this frame, as (N, n)
+    columns (broad phase: contact work is done only here)."""
+
+    def __init__(self, bots: _Robots, cols: np.ndarray, ball: _Ball,
+                 gap_sq: np.ndarray) -> None:
+        self.cols = cols
+        # Where the ball starts and how far its nearest robot centre is (robots stand still
+        # while the ball moves): by the triangle inequality a ball that has since moved by
+        # `disp` is at least `closest - disp` from every robot centre.
+        self.ball_start = ball.pos[:, cols]
+        self.closest = np.sqrt(gap_sq.min(axis=0))
+        self.xy = bots.state[:2, :, cols]
+        self.x, self.y = self.xy
+        self.c = bots.c[:, cols]
+        self.s = bots.s[:, cols]
+        self.touch = np.zeros(self.x.shape, dtype=bool)
+        self.bots = bots
+
+    def within_touch(self, ball_xy: np.ndarray) -> np.ndarray:
+        """Indices of the near columns whose ball (2, n) may be within the touch distance
+        of a robot's square (centre closer than ball radius + the square's circumradius +
+        TOUCH_DISTANCE_MM); elsewhere every depth is below -TOUCH_DISTANCE_MM, so the
+        contact work can be skipped without changing a bit."""
+        moved = ball_xy - self.ball_start
+        moved *= moved
+        disp = np.sqrt(np.add(moved[0], moved[1], out=moved[0]))
+        return np.flatnonzero(self.closest - disp < _TOUCH_REACH)
+
+    def depth(self, ball_xy: np.ndarray, sub: np.ndarray | None = None) -> np.ndarray:
+        """(N, n) contact depths of the ball (2, n) of the columns `sub` (or all)."""
+        if sub is None:
+            return _stacked_depth(ball_xy, self.xy, self.c, self.s)
+        return _stacked_depth(ball_xy, self.xy[:, :, sub], self.c[:, sub], self.s[:, sub])
+
+    def surface_velocity(self, rows: np.ndarray, sub: np.ndarray, qx: np.ndarray,
+                         qy: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity of the robots' surface at contact points (qx, qy): v + omega x r, from
+        the robots' motion over the frame."""
+        b = self.bots
+        col = self.cols[sub]
+        px = self.x[rows, sub]
+        py = self.y[rows, sub]
+        vx = (px - b.x0[rows, col]) / dt
+        vy = (py - b.y0[rows, col]) / dt
+        w = wrap_angle(b.th[rows, col] - b.th0[rows, col]) / dt
+        return vx + -w * (qy - py), vy + w * (qx - px)
+
+
+def _ball_contacts(ball: _Ball, near: _NearRobots, config: SimConfig) -> None:
+    """One sub-step of ball-robot contacts in the near matches: up to BALL_CONTACT_PASSES
+    times, the deepest robot pushes the ball out and bounces it (only the matches hit in
+    one pass are looked at again in the next)."""
+    cols = near.cols
+    bxy = ball.pos[:, cols]
+    bx, by = bxy
+    sub = near.within_touch(bxy)
+    for _ in range(BALL_CONTACT_PASSES):
+        if sub.size == 0:
+            break
+        depth = near.depth(bxy[:, sub], sub)
+        near.touch[:, sub] |= depth > -TOUCH_DISTANCE_MM
+        hit = np.flatnonzero(depth.max(axis=0) > 0.0)
+        if hit.size == 0:
+            break
+        rows = np.argmax(depth[:, hit], axis=0)  # the deepest robot (the first on ties)
+        sub = sub[hit]
+        d, nx, ny, qx, qy = _contact(bx[sub], by[sub], near.x[rows, sub], near.y[rows, sub],
+                                     near.c[rows, sub], near.s[rows, sub])
+        push = d + SEPARATION_SLACK_MM
+        bx[sub] += push * nx
+        by[sub] += push * ny
+        sx, sy = near.surface_velocity(rows, sub, qx, qy, config.dt)
+        at = cols[sub]
+        # The normal part of the velocity relative to the surface is reflected.
+        gain = _bounce_gain(ball.vx[at] - sx, ball.vy[at] - sy, nx, ny,
+                            config.robot_restitution)
+        ball.vx[at] -= gain * nx
+        ball.vy[at] -= gain * ny
+    ball.pos[:, cols] = bxy
+
+
+def _ball_step(
+    ball: _Ball, bots: _Robots, config: SimConfig, geom: Geometry
+) -> tuple[np.ndarray, np.ndarray, _NearRobots | None]:
+    """Advance the ball one frame in place against the robots where they now stand.
+
+    Returns (touch (N, B) bool, trapped (B,) bool, the broad phase's near robots or None):
     trapped marks matches where the ball still overlaps a robot after the frame (the
     caller then stalls the robots in its way).
     """
     dt = config.sub_dt
     decel = config.ball_rolling_decel_mm_s2
     vmax = config.ball_speed_max_mm_s
-    b, n = poses.shape[:2]
-    touch = np.zeros((b, n), dtype=bool)
+    n, b = bots.x.shape
+    touch = np.zeros((n, b), dtype=bool)
     trapped = np.zeros(b, dtype=bool)
-    # Broad phase: only matches with a robot the ball can reach this frame need contacts.
-    reach = field.BALL_RADIUS + ROBOT_CONTACT_RADIUS + vmax * config.dt + TOUCH_DISTANCE_MM
-    gap_x = poses[..., 0] - ball_pos[:, 0:1]
-    gap_y = poses[..., 1] - ball_pos[:, 1:2]
-    near = np.flatnonzero(np.any(gap_x * gap_x + gap_y * gap_y < reach * reach, axis=1))
-    if near.size:
-        px = poses[near, :, 0]
-        py = poses[near, :, 1]
-        c = np.cos(poses[near, :, 2])
-        s = np.sin(poses[near, :, 2])
-        rvel = robot_vel[near]
-        romega = robot_omega[near]
-        rows = np.arange(near.size)
-        near_touch = np.zeros((near.size, n), dtype=bool)
+    # Broad phase: only matches with a robot the ball can reach this frame need contacts
+    # (a ball set faster than the cap by hand gets the reach of its own speed).
+    speed = ball.speed()
+    reach = (field.BALL_RADIUS + ROBOT_CONTACT_RADIUS + TOUCH_DISTANCE_MM
+             + np.maximum(speed, vmax) * config.dt)
+    gap_x = bots.x - ball.x
+    gap_y = bots.y - ball.y
+    gap_x *= gap_x
+    gap_y *= gap_y
+    gap_x += gap_y
+    reach *= reach
+    cols = np.flatnonzero((gap_x < reach).any(axis=0))
+    near = _NearRobots(bots, cols, ball, gap_x[:, cols]) if cols.size else None
     for _ in range(config.substeps):
-        _move_ball(ball_pos, ball_vel, dt, decel)
-        if near.size:
-            bp = ball_pos[near]
-            bv = ball_vel[near]
-            for _ in range(BALL_CONTACT_PASSES):
-                depth = contact_depth(bp[:, 0:1], bp[:, 1:2], px, py, c, s)
-                near_touch |= depth > -TOUCH_DISTANCE_MM
-                k = np.argmax(depth, axis=1)
-                hit = depth[rows, k] > 0.0
-                if not hit.any():
-                    break
-                d, nx, ny, qx, qy = _contact(bp[:, 0], bp[:, 1], px[rows, k], py[rows, k],
-                                             c[rows, k], s[rows, k])
-                normal = np.stack((nx, ny), axis=1)
-                bp += np.where(hit, d + SEPARATION_SLACK_MM, 0.0)[:, None] * normal
-                # Velocity of the robot's surface at the contact point: v + omega x r.
-                w = romega[rows, k]
-                surface = rvel[rows, k] + np.stack(
-                    (-w * (qy - py[rows, k]), w * (qx - px[rows, k])), axis=1
-                )
-                _bounce(bv, normal, surface, config.robot_restitution, hit)
-            ball_pos[near] = bp
-            ball_vel[near] = bv
-        _ball_off_walls(ball_pos, ball_vel, config.wall_restitution, geom)
-        speed = np.sqrt(np.sum(ball_vel * ball_vel, axis=1))
-        over = speed > vmax
-        if over.any():
-            ball_vel *= np.where(over, vmax / np.where(over, speed, 1.0), 1.0)[:, None]
-    if near.size:
-        touch[near] = near_touch
-        bp = ball_pos[near]
-        depth = contact_depth(bp[:, 0:1], bp[:, 1:2], px, py, c, s)
-        trapped[near] = np.any(depth > 1e-6, axis=1)
-    return touch, trapped
+        _roll(ball, dt, decel)
+        if near is not None:
+            _ball_contacts(ball, near, config)
+        _ball_off_walls(ball, config.wall_restitution, geom)
+        _cap_speed(ball, vmax)
+    if near is not None:
+        touch[:, cols] = near.touch
+        bxy = ball.pos[:, cols]
+        sub = near.within_touch(bxy)
+        if sub.size:
+            depth = near.depth(bxy[:, sub], sub)
+            trapped[cols[sub]] = (depth > 1e-6).any(axis=0)
+    return touch, trapped, near
 
 
 def ball_clear(ball_pos: np.ndarray, poses: np.ndarray, geom: Geometry,
                tol: float = 1e-6) -> np.ndarray:
     """(B,) True where the ball overlaps no robot and no wall."""
-    depth, _, _ = ball_robot_contact(ball_pos, poses)
+    depth = _square_depth(ball_pos, poses)
     r = field.BALL_RADIUS
     walls_ok = in_free_space(ball_pos[:, 0], ball_pos[:, 1], r, r, geom, tol)
     return walls_ok & ~np.any(depth > tol, axis=1)
@@ -414,7 +731,7 @@ def step_physics(
     config: SimConfig,
     geom: Geometry,
     hold_ball: np.ndarray | None = None,
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray]:
     """One frame of physics in place for all matches.
 
     poses (B, N, 3), wheels (B, N, 2), commands (B, N, 2) finite. Robots drive and are
@@ -422,28 +739,60 @@ def step_physics(
     against them. Where `hold_ball` (B,) is set the ball stays where it is (a referee
     holds it at its mark). A robot that the ball cannot get clear of stalls at its pose
     of the start of the frame; if that still fails the whole match's frame is undone
-    (ball stopped). Returns the (B, N) mask of robots that touched the ball.
+    (ball stopped). Returns the (B, N) mask of robots that touched the ball and the (B, N)
+    bounding-box half sizes of the robots where they end (`robot_extents(theta)[0]`).
+
+    Every match's result depends only on its own state and commands, never on the other
+    matches of the batch. The work is done on robot-major (N, B) copies of the state.
     """
-    start_poses = poses.copy()
+    bots = _Robots(poses, wheels)
     start_ball = ball_pos.copy()
-    drive(poses, wheels, commands, config)
-    reverted = resolve_robots(poses, start_poses, geom)
-    wheels[reverted] = 0.0
-    dt = config.dt
-    robot_vel = (poses[..., :2] - start_poses[..., :2]) / dt
-    robot_omega = wrap_angle(poses[..., 2] - start_poses[..., 2]) / dt
-    touch, trapped = ball_step(ball_pos, ball_vel, poses, robot_vel, robot_omega, config, geom)
-    if hold_ball is not None and hold_ball.any():
-        ball_pos[hold_ball] = start_ball[hold_ball]
-        ball_vel[hold_ball] = 0.0
-        c = np.cos(poses[..., 2])
-        s = np.sin(poses[..., 2])
-        depth = contact_depth(ball_pos[:, 0:1], ball_pos[:, 1:2], poses[..., 0], poses[..., 1],
-                              c, s)
-        trapped = np.any(depth > 1e-6, axis=1)
-    if trapped.any():
-        unblock_ball(ball_pos, ball_vel, poses, wheels, start_poses, start_ball, trapped, geom)
-    return touch
+    _drive(bots, commands, config)
+    bots.headings()
+    reverted = _resolve_robots(bots, geom)
+    if reverted.any():
+        bots.wl[reverted] = 0.0
+        bots.wr[reverted] = 0.0
+        bots.headings()  # the reverted robots are back at their start headings
+    ball = _Ball(ball_pos, ball_vel)
+    touch, trapped, near = _ball_step(ball, bots, config, geom)
+    if hold_ball is not None:
+        held = np.flatnonzero(hold_ball)
+        if held.size:
+            ball.x[held] = start_ball[held, 0]
+            ball.y[held] = start_ball[held, 1]
+            ball.vx[held] = 0.0
+            ball.vy[held] = 0.0
+            trapped[held] = False
+            if near is not None:
+                # Only a ball within reach of a robot centre at the frame's start can be
+                # inside a square now (the robots do not move again).
+                at = near.cols[hold_ball[near.cols] & (near.closest < _TOUCH_REACH)]
+                if at.size:
+                    depth = _stacked_depth(ball.pos[:, at], bots.state[:2, :, at],
+                                           bots.c[:, at], bots.s[:, at])
+                    trapped[at] = (depth > 1e-6).any(axis=0)
+    bots.store(poses, wheels)
+    ball.store(ball_pos, ball_vel)
+    stuck = np.flatnonzero(trapped)
+    if stuck.size:
+        # Rare: done on the (k, N, 3) rows of the matches concerned only.
+        start = bots.start[:, :, stuck].transpose(2, 1, 0)
+        sub_poses = poses[stuck]
+        sub_wheels = wheels[stuck]
+        sub_pos = ball_pos[stuck]
+        sub_vel = ball_vel[stuck]
+        unblock_ball(sub_pos, sub_vel, sub_poses, sub_wheels, start, start_ball[stuck],
+                     np.ones(stuck.size, dtype=bool), geom)
+        poses[stuck] = sub_poses
+        wheels[stuck] = sub_wheels
+        ball_pos[stuck] = sub_pos
+        ball_vel[stuck] = sub_vel
+        extent = bots.extent.T.copy()
+        extent[stuck] = robot_extents(sub_poses[..., 2])[0]
+    else:
+        extent = bots.extent.T
+    return np.ascontiguousarray(touch.T), extent
 
 
 def unblock_ball(
@@ -462,7 +811,7 @@ def unblock_ball(
     those now overlap does too; if a match is still not clear, all of it goes back to
     its start (robots and ball, the ball stopped). The start state must be legal.
     """
-    depth, _, _ = ball_robot_contact(ball_pos, poses)
+    depth = _square_depth(ball_pos, poses)
     blocking = matches[:, None] & (depth > 1e-6)
     poses[blocking] = start_poses[blocking]
     wheels[blocking] = 0.0

@@ -9,6 +9,7 @@ makes a robot's pose illegal. docs/sim.md states the rules as read here.
 from __future__ import annotations
 
 from enum import IntEnum
+from functools import lru_cache
 
 import numpy as np
 
@@ -61,6 +62,10 @@ LEGAL_TOL_MM = 1e-3
 _KEEPER_LINE_OFFSET = 60.0  # keeper's default distance in front of its goal line, mm
 _GOAL_KICK_BALL_OFFSET = 120.0  # goal-kick ball spot in front of the goal line, mm
 _BEHIND_BALL = 80.0  # a kicker's default centre behind the ball, mm
+# The largest half size of a robot's bounding box (any heading), with a rounding margin.
+_ROBOT_BOX_REACH = field.ROBOT_HALF * np.sqrt(2.0) + 1e-6
+_OWN = np.array([0, 3])  # area-count columns 2 g + t with g = t
+_THEIRS = np.array([2, 1])  # g = 1 - t
 
 
 def code_for(situation: np.ndarray, situation_team: np.ndarray, team: int) -> np.ndarray:
@@ -86,6 +91,7 @@ def ball_mark(situation: Situation | int, geom: Geometry) -> tuple[float, float]
     return marks[Situation(situation)]
 
 
+@lru_cache(maxsize=8)
 def _formation_table(geom: Geometry) -> np.ndarray:
     """Default poses (6, 2, 5, 3): situation, [team it is for, other team], robot, pose,
     in the frame of the team the situation is for. Row PLAY holds the kick-off poses."""
@@ -122,12 +128,17 @@ def _formation_table(geom: Geometry) -> np.ndarray:
          (-250, -550, 0)],
         [(k, 0, pi), (-600, 0, pi), (-300, 150, pi), (-300, -150, pi), (100, 0, pi)],
     ]
-    return np.array([kickoff, kickoff, penalty, free_kick, free_ball, goal_kick], dtype=float)
+    table = np.array([kickoff, kickoff, penalty, free_kick, free_ball, goal_kick], dtype=float)
+    table.flags.writeable = False  # cached: shared by every call
+    return table
 
 
+@lru_cache(maxsize=8)
 def _marks_table(geom: Geometry) -> np.ndarray:
-    marks = [(0.0, 0.0)] + [ball_mark(s, geom) for s in list(Situation)[1:]]
-    return np.array(marks, dtype=float)
+    marks = np.array([(0.0, 0.0)] + [ball_mark(s, geom) for s in list(Situation)[1:]],
+                     dtype=float)
+    marks.flags.writeable = False  # cached: shared by every call
+    return marks
 
 
 def _to_absolute(xyt: np.ndarray, sign: np.ndarray) -> np.ndarray:
@@ -312,29 +323,40 @@ def enforce_placement(
 ) -> np.ndarray:
     """Move every robot of the given matches that stands illegally to its default pose,
     in place; a robot in the way of a moved one is moved too. Returns the (B, 2, 5) mask
-    of robots moved."""
-    b = poses.shape[0]
-    default, _ = default_placements(situation, situation_team, half, mark_y_sign, geom)
-    legal = robot_legality(poses, ball, situation, situation_team, half, geom)
-    flat = poses.reshape(b, 10, 3)
-    legal &= robots_clear_of_walls(flat, geom).reshape(b, 2, 5)
-    moved = matches[:, None, None] & ~legal
-    return _move_to_default(poses, default, moved, matches)
+    of robots moved. Only the rows of `matches` are looked at (the rest are untouched)."""
+    rows = np.flatnonzero(matches)
+    moved = np.zeros(poses.shape[:3], dtype=bool)
+    if rows.size == 0:
+        return moved
+    sub = poses[rows]
+    k = rows.size
+    situation, situation_team, half = situation[rows], situation_team[rows], half[rows]
+    default, _ = default_placements(situation, situation_team, half, mark_y_sign[rows], geom)
+    legal = robot_legality(sub, ball[rows], situation, situation_team, half, geom)
+    legal &= robots_clear_of_walls(sub.reshape(k, 10, 3), geom).reshape(k, 2, 5)
+    moved[rows] = _move_to_default(sub, default, ~legal)
+    poses[rows] = sub
+    return moved
 
 
 def move_off_ball(poses: np.ndarray, ball: np.ndarray, default: np.ndarray,
                   matches: np.ndarray) -> np.ndarray:
     """Robots of the given matches that the ball (just placed at its mark) overlaps go to
     their `default` poses (B, 2, 5, 3), in place, with the chain of `enforce_placement`.
-    Returns the (B, 2, 5) mask of robots moved."""
-    b = poses.shape[0]
-    depth, _, _ = ball_robot_contact(ball, poses.reshape(b, 10, 3))
-    moved = matches[:, None, None] & (depth > 1e-6).reshape(b, 2, 5)
-    return _move_to_default(poses, default, moved, matches)
+    Returns the (B, 2, 5) mask of robots moved. Only the rows of `matches` are looked at."""
+    rows = np.flatnonzero(matches)
+    moved = np.zeros(poses.shape[:3], dtype=bool)
+    if rows.size == 0:
+        return moved
+    sub = poses[rows]
+    k = rows.size
+    depth, _, _ = ball_robot_contact(ball[rows], sub.reshape(k, 10, 3))
+    moved[rows] = _move_to_default(sub, default[rows], (depth > 1e-6).reshape(k, 2, 5))
+    poses[rows] = sub
+    return moved
 
 
-def _move_to_default(poses: np.ndarray, default: np.ndarray, moved: np.ndarray,
-                     matches: np.ndarray) -> np.ndarray:
+def _move_to_default(poses: np.ndarray, default: np.ndarray, moved: np.ndarray) -> np.ndarray:
     """Move the `moved` robots to `default`, then every robot too close to another, until
     none is (all at default is legal, so this ends). Returns the final moved mask."""
     b = poses.shape[0]
@@ -342,8 +364,7 @@ def _move_to_default(poses: np.ndarray, default: np.ndarray, moved: np.ndarray,
     for _ in range(12):
         poses[moved] = default[moved]
         flat = poses.reshape(b, 10, 3)
-        close = _pairs_too_close(flat).reshape(b, 2, 5)
-        extra = matches[:, None, None] & close & ~moved
+        extra = _pairs_too_close(flat).reshape(b, 2, 5) & ~moved
         if not extra.any():
             break
         moved |= extra
@@ -382,76 +403,107 @@ class Referee:
         over = np.abs(ball[:, 0]) > self.geom.half_length + r
         inside = np.abs(ball[:, 1]) < self.geom.goal_half_width
         scored = over & inside
+        out = np.zeros((ball.shape[0], 2), dtype=np.int64)
+        if not scored.any():
+            return out
         side = np.sign(ball[:, 0])
         # The team that defends that side concedes; team 0 defends -x in half 0.
         team0_defends = np.where(half == 0, -1.0, 1.0)
-        out = np.zeros((ball.shape[0], 2), dtype=np.int64)
         out[:, 0] = scored & (side != team0_defends)
         out[:, 1] = scored & (side == team0_defends)
         return out
 
     def fouls(self, poses: np.ndarray, ball: np.ndarray, half: np.ndarray, dt: float,
-              playing: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              playing: np.ndarray, extent: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Fouls in play: returns (foul code (B,) or -1, situation (B,), team it is for (B,)).
 
         A robot is in an area when its bounding box touches it (the goal box behind the
-        line counts as part of both areas).
+        line counts as part of both areas). `extent` (B, 10), if given, is the robots'
+        bounding-box half size `robot_extents(theta)[0]` (the physics has it already).
         """
         cfg = self.config
         b = poses.shape[0]
         hl = self.geom.half_length
-        flat = poses.reshape(b, 10, 3)
-        ext, _ = robot_extents(flat[..., 2])
-        # Position along the axis toward team 0's goal; team 1's goal is the other way.
-        toward0 = flat[..., 0] * -team_sign(0, half)[:, None]
-        y_in = np.abs(flat[..., 1]) - ext
-        in_ga_width = y_in <= field.GOAL_AREA_WIDTH / 2.0
-        in_pa_width = y_in <= field.PENALTY_AREA_WIDTH / 2.0
-        near0 = toward0 + ext
-        near1 = ext - toward0
-        ga = np.stack((near0 >= hl - field.GOAL_AREA_DEPTH, near1 >= hl - field.GOAL_AREA_DEPTH),
-                      axis=1) & in_ga_width[:, None, :]  # (B, goal of team g, robot of 10)
-        pa = np.stack((near0 >= hl - field.PENALTY_AREA_DEPTH,
-                       near1 >= hl - field.PENALTY_AREA_DEPTH), axis=1) & in_pa_width[:, None, :]
-        ga_count = ga.reshape(b, 2, 2, 5).sum(axis=3)  # (B, goal g, team t)
-        pa_count = pa.reshape(b, 2, 2, 5).sum(axis=3)
-        own_ga = np.stack((ga_count[:, 0, 0], ga_count[:, 1, 1]), axis=1)
-        own_pa = np.stack((pa_count[:, 0, 0], pa_count[:, 1, 1]), axis=1)
-        their_ga = np.stack((ga_count[:, 1, 0], ga_count[:, 0, 1]), axis=1)  # attackers
+        sign0 = team_sign(0, half)
+        own_ga, own_pa, their_ga = self._area_counts(poses, sign0, extent)
         # Keeper holding: keeper next to the ball with the ball in its own goal area.
-        keepers = poses[:, :, 0]
-        c = np.cos(keepers[..., 2])
-        s = np.sin(keepers[..., 2])
-        gap = -contact_depth(ball[:, 0:1], ball[:, 1:2], keepers[..., 0], keepers[..., 1], c, s)
-        ball_toward0 = ball[:, 0] * -team_sign(0, half)
+        ball_toward0 = ball[:, 0] * -sign0
         ball_toward = np.stack((ball_toward0, -ball_toward0), axis=1)
         ball_in_ga = (ball_toward >= hl - field.GOAL_AREA_DEPTH) & (
             np.abs(ball[:, 1:2]) <= field.GOAL_AREA_WIDTH / 2.0 + field.BALL_RADIUS
         )
-        holding = playing[:, None] & ball_in_ga & (gap <= KEEPER_HOLD_DISTANCE_MM)
+        holding = playing[:, None] & ball_in_ga
+        rows, teams = np.nonzero(holding)
+        if rows.size:
+            # The keeper's distance to the ball, only where it can matter (rare).
+            keepers = poses[rows, teams, 0]
+            gap = -contact_depth(ball[rows, 0], ball[rows, 1], keepers[:, 0], keepers[:, 1],
+                                 np.cos(keepers[:, 2]), np.sin(keepers[:, 2]))
+            holding[rows, teams] = gap <= KEEPER_HOLD_DISTANCE_MM
         self.keeper_hold_time = np.where(holding, self.keeper_hold_time + dt, 0.0)
         held = self.keeper_hold_time >= cfg.keeper_hold_seconds - 1e-9
-        # Team t's defence fouls (column t) give a penalty to the other team.
-        reason = np.select(
-            [own_ga > cfg.max_defenders_goal_area, own_pa > cfg.max_defenders_penalty_area,
-             held],
-            [FOUL_DEFENDERS_GOAL_AREA, FOUL_DEFENDERS_PENALTY_AREA, FOUL_KEEPER_HOLDING],
-            FOUL_NONE,
-        )
+        # Team t's defence fouls (column t) give a penalty to the other team; the first
+        # rule broken names the foul.
+        reason = np.where(
+            own_ga > cfg.max_defenders_goal_area, FOUL_DEFENDERS_GOAL_AREA,
+            np.where(own_pa > cfg.max_defenders_penalty_area, FOUL_DEFENDERS_PENALTY_AREA,
+                     np.where(held, FOUL_KEEPER_HOLDING, FOUL_NONE)))
         penalty_against = playing[:, None] & (reason != FOUL_NONE)
         # Team t's attackers in the other goal area give the other team a goal kick.
         goal_kick_against = playing[:, None] & (their_ga > cfg.max_attackers_goal_area)
-        pen_any = penalty_against.any(axis=1)
-        gk_any = goal_kick_against.any(axis=1) & ~pen_any
+        foul = np.full(b, FOUL_NONE, dtype=np.int64)
+        sit = np.full(b, int(Situation.PLAY), dtype=np.int64)
+        team_for = np.zeros(b, dtype=np.int64)
+        if not (penalty_against.any() or goal_kick_against.any()):
+            return foul, sit, team_for
+        pen_any = penalty_against[:, 0] | penalty_against[:, 1]
+        gk_any = (goal_kick_against[:, 0] | goal_kick_against[:, 1]) & ~pen_any
         # Two fouls at once cannot both be called: team 0's is called first (rare).
         pen_fouler = np.where(penalty_against[:, 0], 0, 1)
         gk_fouler = np.where(goal_kick_against[:, 0], 0, 1)
-        foul = np.where(pen_any, reason[np.arange(b), pen_fouler],
-                        np.where(gk_any, FOUL_ATTACKERS_GOAL_AREA, FOUL_NONE))
-        sit = np.where(pen_any, int(Situation.PENALTY),
-                       np.where(gk_any, int(Situation.GOAL_KICK), int(Situation.PLAY)))
-        team_for = np.where(pen_any, 1 - pen_fouler, np.where(gk_any, 1 - gk_fouler, 0))
-        return foul.astype(np.int64), sit.astype(np.int64), team_for.astype(np.int64)
+        foul[gk_any] = FOUL_ATTACKERS_GOAL_AREA
+        foul[pen_any] = reason[pen_any, pen_fouler[pen_any]]
+        sit[gk_any] = int(Situation.GOAL_KICK)
+        sit[pen_any] = int(Situation.PENALTY)
+        team_for[gk_any] = 1 - gk_fouler[gk_any]
+        team_for[pen_any] = 1 - pen_fouler[pen_any]
+        return foul, sit, team_for
+
+    def _area_counts(self, poses: np.ndarray, sign0: np.ndarray, extent: np.ndarray | None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(B, 2) per team: robots touching its own goal area, its own penalty area, and
+        the other team's goal area (bounding box overlaps the area; the goal box behind
+        the line counts). Only robots near enough to a penalty area (which holds the goal
+        area) for any heading are looked at; the rest touch no area."""
+        b = poses.shape[0]
+        hl = self.geom.half_length
+        x = poses[..., 0].reshape(-1)
+        y = poses[..., 1].reshape(-1)
+        near = np.abs(x) >= hl - field.PENALTY_AREA_DEPTH - _ROBOT_BOX_REACH
+        near &= np.abs(y) <= field.PENALTY_AREA_WIDTH / 2.0 + _ROBOT_BOX_REACH
+        idx = np.flatnonzero(near)
+        if extent is None:
+            ext, _ = robot_extents(poses[..., 2].reshape(-1)[idx])
+        else:
+            ext = extent.reshape(-1)[idx]
+        match = idx // 10
+        # Position along the axis toward team 0's goal; team 1's goal is the other way.
+        toward0 = x[idx] * -sign0[match]
+        y_in = np.abs(y[idx]) - ext
+        near0 = toward0 + ext
+        near1 = ext - toward0
+        key = match * 4 + (idx % 10) // 5  # (match, goal g, team t) -> 4 match + 2 g + t
+        counts = []
+        for depth, width in ((field.GOAL_AREA_DEPTH, field.GOAL_AREA_WIDTH),
+                             (field.PENALTY_AREA_DEPTH, field.PENALTY_AREA_WIDTH)):
+            width_ok = y_in <= width / 2.0
+            keys = np.concatenate((key[(near0 >= hl - depth) & width_ok],
+                                   key[(near1 >= hl - depth) & width_ok] + 2))
+            counts.append(np.bincount(keys, minlength=4 * b).reshape(b, 4))
+        ga_count, pa_count = counts  # columns: 2 g + t for goal g, team t
+        # own area: goal t of team t (columns 0, 3); the other's goal area: 2 (1 - t) + t.
+        return ga_count[:, _OWN], pa_count[:, _OWN], ga_count[:, _THEIRS]
 
     def stalemate(self, ball: np.ndarray, dt: float, playing: np.ndarray) -> np.ndarray:
         """Advance the stalemate clock; (B,) True where a free ball is due.
@@ -459,11 +511,11 @@ class Referee:
         The ball makes progress when it leaves the circle of `stalemate_radius_mm` around
         the anchor (where it was when the clock last restarted).
         """
-        moved = np.sum((ball - self.stalemate_anchor) ** 2, axis=1) > (
-            self.config.stalemate_radius_mm ** 2
-        )
+        d = ball - self.stalemate_anchor
+        d *= d
+        moved = d[:, 0] + d[:, 1] > self.config.stalemate_radius_mm ** 2  # (the axis-1 sum)
         restart = moved | ~playing
-        self.stalemate_anchor[restart] = ball[restart]
+        np.copyto(self.stalemate_anchor, ball, where=restart[:, None])
         self.stalemate_time = np.where(restart, 0.0, self.stalemate_time + dt)
         return playing & (self.stalemate_time >= self.config.stalemate_seconds - 1e-9)
 

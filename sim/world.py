@@ -125,16 +125,20 @@ class World:
         if commands.shape != (b, 2, 5, 2):
             raise ValueError(f"commands must have shape {(b, 2, 5, 2)}, got {commands.shape}")
         finite = np.isfinite(commands)
-        nonfinite = np.sum(~finite, axis=(1, 2, 3)).astype(np.int64)
-        commands = np.where(finite, commands, 0.0)
+        if finite.all():
+            nonfinite = np.zeros(b, dtype=np.int64)
+        else:
+            nonfinite = np.sum(~finite, axis=(1, 2, 3)).astype(np.int64)
+            commands = np.where(finite, commands, 0.0)
         live = ~self.finished
         if not live.all():
             commands = np.where(live[:, None, None, None], commands, 0.0)
             frozen = (self.robots.copy(), self.ball_pos.copy(), self.ball_vel.copy())
         positioning = self.situation != Situation.PLAY
         poses = self.robots.reshape(b, 10, 3)
-        touch = step_physics(poses, self.wheels.reshape(b, 10, 2), self.ball_pos, self.ball_vel,
-                             commands.reshape(b, 10, 2), cfg, self.geom, hold_ball=positioning)
+        touch, extent = step_physics(poses, self.wheels.reshape(b, 10, 2), self.ball_pos,
+                                     self.ball_vel, commands.reshape(b, 10, 2), cfg, self.geom,
+                                     hold_ball=positioning)
         if not live.all():
             dead = ~live
             self.robots[dead] = frozen[0][dead]
@@ -142,12 +146,14 @@ class World:
             self.ball_vel[dead] = frozen[2][dead]
             self.wheels[dead] = 0.0
             touch[dead] = False
-        info = self._referee_step(live, positioning, nonfinite, touch.reshape(b, 2, 5))
+        info = self._referee_step(live, positioning, nonfinite, touch.reshape(b, 2, 5), extent)
         self.frame += live
         return info
 
     def _referee_step(self, live: np.ndarray, positioning: np.ndarray, nonfinite: np.ndarray,
-                      touch: np.ndarray) -> StepInfo:
+                      touch: np.ndarray, extent: np.ndarray) -> StepInfo:
+        """The referee after the physics; `extent` (B, 10) are the robots' bounding-box half
+        sizes from the physics (valid for every match that is playing)."""
         b = self.batch
         cfg = self.config
         dt = cfg.dt
@@ -166,10 +172,10 @@ class World:
             ref.restart_clocks(self.ball_pos, resume)
         playing = live & ~positioning
         goals = ref.goals(self.ball_pos, self.half) * playing[:, None]
-        scored = goals.any(axis=1)
+        scored = goals[:, 0] + goals[:, 1] > 0
         self.score += goals
         foul, foul_sit, foul_team = ref.fouls(self.robots, self.ball_pos, self.half, dt,
-                                              playing & ~scored)
+                                              playing & ~scored, extent)
         fouled = foul != FOUL_NONE
         stale = ref.stalemate(self.ball_pos, dt, playing & ~scored & ~fouled)
         # Match clock (it runs through the positioning phases too).
@@ -180,31 +186,24 @@ class World:
         self.finished |= ends
         self.half[to_second] = 1
         self.time_s[to_second] = 0.0
-        # New situations, most important first.
-        call = np.zeros(b, dtype=bool)
-        sit = np.full(b, int(Situation.PLAY), dtype=np.int64)
-        team_for = np.zeros(b, dtype=np.int64)
-        conceding = np.where(goals[:, 0] > 0, 1, 0)
-        ball_side = np.where(self.ball_pos[:, 0] >= 0.0, 1.0, -1.0)
-        half_team = np.where(team_sign(0, self.half) * ball_side < 0, 0, 1)  # defends that half
-        for mask, s, t in (
-            (stale, Situation.FREE_BALL, half_team),
-            (fouled, foul_sit, foul_team),
-            (scored, Situation.KICKOFF, conceding),
-        ):
-            sit = np.where(mask, s, sit)
-            team_for = np.where(mask, t, team_for)
-            call |= mask
-        call &= ~half_over
-        ref.mark_y_sign = np.where(call & stale,
-                                   np.where(self.ball_pos[:, 1] >= 0.0, 1.0, -1.0),
-                                   ref.mark_y_sign)
+        # New situations, most important first (a goal over a foul over a stalemate).
+        call = (stale | fouled | scored) & ~half_over
+        if call.any():
+            sit = np.where(scored, int(Situation.KICKOFF),
+                           np.where(fouled, foul_sit, int(Situation.FREE_BALL)))
+            conceding = np.where(goals[:, 0] > 0, 1, 0)
+            ball_side = np.where(self.ball_pos[:, 0] >= 0.0, 1.0, -1.0)
+            half_team = np.where(team_sign(0, self.half) * ball_side < 0, 0, 1)  # defends it
+            team_for = np.where(scored, conceding, np.where(fouled, foul_team, half_team))
+            ref.mark_y_sign = np.where(call & stale,
+                                       np.where(self.ball_pos[:, 1] >= 0.0, 1.0, -1.0),
+                                       ref.mark_y_sign)
+            # (call excludes the matches at half time, so the two calls touch other rows.)
+            moved |= self._call(call, sit, team_for, teleport=False)
         if to_second.any():
             # Half time: teams change ends and line up for team 1's kick-off.
             moved |= self._call(to_second, np.full(b, int(Situation.KICKOFF)),
                                 np.ones(b, dtype=np.int64), teleport=True)
-        if call.any():
-            moved |= self._call(call, sit, team_for, teleport=False)
         if ends.any():
             self.situation[ends] = int(Situation.PLAY)
             self.ball_vel[ends] = 0.0
@@ -224,19 +223,24 @@ class World:
         """Start a situation's positioning phase in the given matches: ball to its mark and
         held; with `teleport` every robot goes to its default pose, otherwise only the
         robots in the way of the ball. Returns the (B, 2, 5) mask of robots moved."""
-        self.situation = np.where(matches, situation, self.situation)
-        self.situation_team = np.where(matches, team, self.situation_team)
-        self.situation_time_s[matches] = 0.0
-        poses, mark = default_placements(self.situation, self.situation_team, self.half,
-                                         self.referee.mark_y_sign, self.geom)
-        self.ball_pos[matches] = mark[matches]
-        self.ball_vel[matches] = 0.0
+        rows = np.flatnonzero(matches)
+        self.situation[rows] = np.asarray(situation)[rows]
+        self.situation_team[rows] = np.asarray(team)[rows]
+        self.situation_time_s[rows] = 0.0
+        # Placements are looked up for the matches concerned only.
+        poses, mark = default_placements(self.situation[rows], self.situation_team[rows],
+                                         self.half[rows], self.referee.mark_y_sign[rows],
+                                         self.geom)
+        self.ball_pos[rows] = mark
+        self.ball_vel[rows] = 0.0
         if teleport:
-            self.robots[matches] = poses[matches]
-            self.wheels[matches] = 0.0
+            self.robots[rows] = poses
+            self.wheels[rows] = 0.0
             moved = np.broadcast_to(matches[:, None, None], (self.batch, 2, 5)).copy()
         else:
-            moved = move_off_ball(self.robots, self.ball_pos, poses, matches)
+            full = np.zeros_like(self.robots)
+            full[rows] = poses
+            moved = move_off_ball(self.robots, self.ball_pos, full, matches)
             self.wheels[moved] = 0.0
         self.referee.restart_clocks(self.ball_pos, matches)
         return moved

@@ -8,10 +8,20 @@ from sim import field
 from sim.config import SimConfig
 from sim.physics import (
     Geometry,
+    _Robots,
+    _robots_to_walls,
+    _square_depth,
+    _stacked_depth,
+    _wrap_in_place,
     ball_robot_contact,
+    contact_depth,
+    drive,
     in_free_space,
+    project_to_free_space,
+    robot_extents,
     robot_pair_overlaps,
     robots_clear_of_walls,
+    wrap_angle,
 )
 from sim.referee import Situation
 from sim.world import World
@@ -281,3 +291,168 @@ def test_ball_pinned_against_the_wall_stalls_the_robot() -> None:
         assert_invariants(world, before)
     gap = world.ball_pos[0, 1] - R - (world.robots[0, 0, 1, 1] + field.ROBOT_HALF)
     assert -1e-6 <= gap < 40.0
+
+
+# --- The fast step: batch independence and the "same bits" claims of sim/physics.py -----
+
+
+def _run_batch_and_singles(commands: np.ndarray, setup) -> tuple[World, list[World]]:
+    batch = commands.shape[1]
+    big = World(batch=batch)
+    setup(big)
+    singles = []
+    for m in range(batch):
+        w = World(batch=1)
+        setup(w)
+        for name in ("robots", "wheels", "ball_pos", "ball_vel", "situation"):
+            getattr(w, name)[0] = getattr(big, name)[m]
+        singles.append(w)
+    for c in commands:
+        big.step(c)
+        for m, w in enumerate(singles):
+            w.step(c[m:m + 1])
+    return big, singles
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), play=st.booleans())
+def test_a_match_does_not_depend_on_the_other_matches_of_its_batch(seed: int,
+                                                                  play: bool) -> None:
+    """Random crowds (from the kick-off placement with the ball held, or scattered in play)
+    in a batch of 4 give bit for bit the states of 4 worlds of one match."""
+    rng = np.random.default_rng(seed)
+    balls = rng.uniform((-HL + 30, -870), (HL - 30, 870), size=(4, 2))
+
+    def setup(world: World) -> None:
+        if play:
+            world.situation[:] = int(Situation.PLAY)
+            world.ball_pos[:] = balls[: world.batch]
+
+    commands = rng.uniform(-2500, 2500, size=(40, 4, 2, 5, 2))
+    big, singles = _run_batch_and_singles(commands, setup)
+    for m, w in enumerate(singles):
+        for name in ("robots", "wheels", "ball_pos", "ball_vel", "score", "situation"):
+            assert getattr(w, name)[0].tobytes() == getattr(big, name)[m].tobytes(), (m, name)
+
+
+def _reference_drive(poses: np.ndarray, wheels: np.ndarray, commands: np.ndarray,
+                     config: SimConfig) -> None:
+    """The straightforward drive loop (np.clip, np.sinc, % wrap) the fast one must match."""
+    target = np.clip(commands, -config.wheel_speed_max_mm_s, config.wheel_speed_max_mm_s)
+    dt = config.sub_dt
+    dv = config.wheel_accel_max_mm_s2 * dt
+    for _ in range(config.substeps):
+        wheels += np.clip(target - wheels, -dv, dv)
+        v = 0.5 * (wheels[..., 0] + wheels[..., 1])
+        dtheta = (wheels[..., 1] - wheels[..., 0]) * (dt / config.wheel_base_mm)
+        half = 0.5 * dtheta
+        chord = v * dt * np.sinc(half / np.pi)
+        heading = poses[..., 2] + half
+        poses[..., 0] += chord * np.cos(heading)
+        poses[..., 1] += chord * np.sin(heading)
+        poses[..., 2] += dtheta
+    poses[..., 2] = (poses[..., 2] + np.pi) % (2.0 * np.pi) - np.pi
+
+
+@settings(max_examples=30)
+@given(seed=st.integers(0, 2**32 - 1), spin=st.booleans())
+def test_fast_drive_matches_the_reference_loop_bit_for_bit(seed: int, spin: bool) -> None:
+    rng = np.random.default_rng(seed)
+    poses = np.stack((rng.uniform(-900, 900, (7, 10)), rng.uniform(-700, 700, (7, 10)),
+                      rng.uniform(-20, 20, (7, 10))), axis=-1)
+    wheels = rng.uniform(-2000, 2000, (7, 10, 2))
+    commands = rng.uniform(-4000, 4000, (7, 10, 2))
+    if spin:  # straight lines (dtheta = 0 exactly) and pure turns
+        commands[:, :5, 1] = commands[:, :5, 0]
+        wheels[:, :5, 1] = wheels[:, :5, 0]
+        commands[:, 5:, 1] = -commands[:, 5:, 0]
+    expected_poses, expected_wheels = poses.copy(), wheels.copy()
+    _reference_drive(expected_poses, expected_wheels, commands, CFG)
+    drive(poses, wheels, commands, CFG)
+    assert poses.tobytes() == expected_poses.tobytes()
+    assert wheels.tobytes() == expected_wheels.tobytes()
+
+
+@settings(max_examples=50)
+@given(angles=st.lists(st.floats(-1e4, 1e4), min_size=1, max_size=20))
+def test_in_place_wrap_matches_wrap_angle(angles: list[float]) -> None:
+    values = np.array(angles + [np.pi, -np.pi, np.nextafter(np.pi, 0.0), 0.0, -0.0, 3 * np.pi])
+    expected = wrap_angle(values)
+    _wrap_in_place(values)
+    assert values.tobytes() == expected.tobytes()
+
+
+@settings(max_examples=50)
+@given(seed=st.integers(0, 2**32 - 1), spread=st.floats(1.0, 200.0))
+def test_depth_shortcuts_give_the_bits_of_the_reference_contact(seed: int,
+                                                                 spread: float) -> None:
+    """The stacked depth (the step's) equals contact_depth, and the depth-only square test
+    (unblocking) equals ball_robot_contact's depth, inside, outside and at the faces."""
+    rng = np.random.default_rng(seed)
+    poses = np.stack((rng.uniform(-900, 900, (6, 10)), rng.uniform(-700, 700, (6, 10)),
+                      rng.uniform(-np.pi, np.pi, (6, 10))), axis=-1)
+    poses[:, 0, 2] = 0.0  # axis-aligned squares hit the faces exactly
+    ball = poses[:, rng.integers(0, 10), :2] + rng.normal(0.0, spread, (6, 2))
+    ball[0] = poses[0, 0, :2] + (field.ROBOT_HALF + R, 0.0)  # touching a face
+    ball[1] = poses[1, 3, :2]  # at a centre
+    c, s = np.cos(poses[..., 2]), np.sin(poses[..., 2])
+    reference = contact_depth(ball[:, 0:1], ball[:, 1:2], poses[..., 0], poses[..., 1], c, s)
+    stacked = _stacked_depth(ball.T, poses[..., :2].transpose(2, 1, 0), c.T, s.T).T
+    assert stacked.tobytes() == np.ascontiguousarray(reference).tobytes()
+    exact, _, _ = ball_robot_contact(ball, poses)
+    assert _square_depth(ball, poses).tobytes() == exact.tobytes()
+
+
+@settings(max_examples=50)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_screened_wall_projection_matches_projecting_every_robot(seed: int) -> None:
+    """Robots near and in walls, corners and goal boxes: the cheap screen skips only robots
+    the projection would leave exactly where they are."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform(-HL - 160, HL + 160, (10, 8))
+    y = rng.uniform(-field.HALF_WIDTH - 20, field.HALF_WIDTH + 20, (10, 8))
+    theta = rng.uniform(-np.pi, np.pi, (10, 8))
+    poses = np.stack((x.T, y.T, theta.T), axis=-1)  # (B, N, 3)
+    bots = _Robots(poses, np.zeros((8, 10, 2)))
+    bots.headings()
+    _robots_to_walls(bots, GEOM, None)
+    extent, support = robot_extents(theta)
+    px, py, _ = project_to_free_space(x, y, extent, support, GEOM)
+    assert bots.x.tobytes() == px.tobytes() and bots.y.tobytes() == py.tobytes()
+
+
+def test_a_tiny_overlap_is_not_pushed_because_another_match_has_a_big_one() -> None:
+    """The separation passes run per match: an overlap below the 1e-6 mm tolerance stays
+    as it is whether or not another match of the batch needs separating (an earlier version
+    pushed it only in the batch)."""
+    from sim.physics import ROBOT_PAIR_DISTANCE
+
+    world = play_world(batch=2)
+    park_robots(world)
+    world.ball_pos[:] = (0.0, -600.0)
+    world.robots[:, 0, 1] = (-300.0, 0.0, 0.0)
+    world.robots[0, 0, 2] = (-300.0 + ROBOT_PAIR_DISTANCE - 5e-7, 0.0, 0.0)  # tiny overlap
+    world.robots[1, 0, 2] = (-300.0 + ROBOT_PAIR_DISTANCE - 10.0, 0.0, 0.0)  # a real one
+    single = play_world(batch=1)
+    single.robots[0] = world.robots[0]
+    single.ball_pos[0] = world.ball_pos[0]
+    zero = np.zeros((2, 2, 5, 2))
+    world.step(zero)
+    single.step(zero[:1])
+    assert world.robots[0].tobytes() == single.robots[0].tobytes()
+    assert world.robots[0, 0, 2, 0] == -300.0 + ROBOT_PAIR_DISTANCE - 5e-7  # not moved
+    assert not robot_pair_overlaps(world.robots[1:].reshape(1, 10, 3)).any()  # separated
+
+
+@settings(max_examples=50)
+@given(seed=st.integers(0, 2**32 - 1), same=st.booleans())
+def test_pair_offsets_by_incidence_product_are_exact_differences(seed: int, same: bool) -> None:
+    from sim.physics import _pair_offsets, _pair_tables
+
+    rng = np.random.default_rng(seed)
+    xy = rng.uniform(-1200, 1200, (2, 10, 9)) * rng.choice([1e-9, 1.0, 1e3], (2, 10, 9))
+    if same:
+        xy[:, 3] = xy[:, 4]  # coincident robots
+    first, second, _ = _pair_tables(10)
+    expected = xy[:, second] - xy[:, first]
+    assert _pair_offsets(xy).tobytes() == expected.tobytes()

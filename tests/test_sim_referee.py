@@ -268,3 +268,46 @@ def test_default_placements_batched_matches_single() -> None:
     for i in range(sit.size):
         p, b = default_placement(int(sit[i]), int(team[i]), int(half[i]), float(sign[i]))
         assert np.array_equal(p, poses[i]) and np.array_equal(b, ball[i])
+
+
+def _reference_area_counts(poses: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Every robot's bounding box against every area, no screening (the rule as written)."""
+    b = poses.shape[0]
+    flat = poses.reshape(b, 10, 3)
+    ext = field.ROBOT_HALF * (np.abs(np.cos(flat[..., 2])) + np.abs(np.sin(flat[..., 2])))
+    toward0 = flat[..., 0] * np.where(half == 0, -1.0, 1.0)[:, None]  # toward goal 0
+    y_in = np.abs(flat[..., 1]) - ext
+    out = []
+    for depth, width in ((field.GOAL_AREA_DEPTH, field.GOAL_AREA_WIDTH),
+                         (field.PENALTY_AREA_DEPTH, field.PENALTY_AREA_WIDTH)):
+        inside = np.stack((toward0 + ext >= HL - depth, ext - toward0 >= HL - depth), axis=1)
+        inside &= (y_in <= width / 2.0)[:, None, :]
+        out.append(inside.reshape(b, 2, 2, 5).sum(axis=3))  # (B, goal g, team t)
+    ga, pa = out
+    return (np.stack((ga[:, 0, 0], ga[:, 1, 1]), 1), np.stack((pa[:, 0, 0], pa[:, 1, 1]), 1),
+            np.stack((ga[:, 1, 0], ga[:, 0, 1]), 1))
+
+
+@settings(max_examples=60)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_screened_area_counts_match_checking_every_robot(seed: int) -> None:
+    """Robots crowded around both goals (on the area edges too), both halves: the counts
+    the referee uses equal the unscreened rule, with or without the physics' extents."""
+    rng = np.random.default_rng(seed)
+    b = 12
+    x = rng.choice([-1.0, 1.0], (b, 2, 5)) * rng.uniform(HL - 460, HL + 150, (b, 2, 5))
+    y = rng.uniform(-480, 480, (b, 2, 5))
+    x[:3] = rng.uniform(-HL, HL, (3, 2, 5))  # and some anywhere
+    theta = rng.uniform(-np.pi, np.pi, (b, 2, 5))
+    theta[:, :, 0] = 0.0  # axis-aligned boxes land exactly on the area edges
+    x[:, :, 0] = np.sign(x[:, :, 0]) * (HL - field.PENALTY_AREA_DEPTH - field.ROBOT_HALF)
+    poses = np.stack((x, y, theta), axis=-1)
+    half = rng.integers(0, 2, b)
+    ref = Referee(SimConfig(), b)
+    sign0 = np.where(half == 0, 1.0, -1.0)
+    expected = _reference_area_counts(poses, half)
+    ext = field.ROBOT_HALF * (np.abs(np.cos(theta)) + np.abs(np.sin(theta)))
+    for extent in (None, ext.reshape(b, 10)):
+        got = ref._area_counts(poses, sign0, extent)
+        for g, e in zip(got, expected, strict=True):
+            assert np.array_equal(g, e)
