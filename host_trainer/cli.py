@@ -17,6 +17,7 @@ def register(commands: Any, bench: Any) -> None:
                         "ray://host:10001, local); needs the 'cluster' extra")
     p.set_defaults(func=_train)
     _register_bench_train(bench)
+    _register_bench_skills(bench)
     _register_export_eval(commands)
 
 
@@ -120,6 +121,42 @@ def _report(args: argparse.Namespace) -> int:
         print(f"mirosot report: {err}", file=sys.stderr)
         return 2
     print(f"report written to {path}")
+    return 0
+
+
+# --- bench skills (host_trainer/scenarios.py) ---------------------------------------------
+
+def _register_bench_skills(bench: Any) -> None:
+    b = bench.add_parser("skills", help="skill scenario suite: success rate, median time")
+    b.add_argument("--json", action="store_true", help="print one JSON object only")
+    b.add_argument("--runs", type=int, default=100, help="seeded episodes per scenario")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--tables", default="default", help="table file, or 'default'")
+    b.add_argument("--only", default=None, help="comma-separated scenario names")
+    b.add_argument("--record", metavar="DIR", help="also write DIR/skills.json and DIR/skills.md")
+    b.set_defaults(func=_bench_skills)
+
+
+def _bench_skills(args: argparse.Namespace) -> int:
+    import json
+    import sys
+    from pathlib import Path
+
+    from host_trainer.scenarios import suite_markdown, suite_report
+
+    try:
+        tables = None if args.tables == "default" else Path(args.tables).read_bytes()
+        names = None if args.only is None else [n for n in args.only.split(",") if n]
+        report = suite_report(args.runs, args.seed, names, tables)
+    except (ValueError, OSError) as err:
+        print(f"mirosot bench skills: {err}", file=sys.stderr)
+        return 2
+    if args.record:
+        out = Path(args.record)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "skills.json").write_text(json.dumps(report, indent=1, sort_keys=True) + "\n")
+        (out / "skills.md").write_text(suite_markdown(report))
+    print(json.dumps(report, sort_keys=True) if args.json else suite_markdown(report))
     return 0
 
 

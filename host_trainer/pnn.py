@@ -90,18 +90,29 @@ class PNN:
 
     # --- inference ----------------------------------------------------------------
 
-    def densities(self, x: np.ndarray) -> np.ndarray:
-        """Eq 4, 5, 7: x (N, 24) -> f_K (N, 6), the class means of exp(-|x-w|^2 / 2 sigma^2)."""
+    def densities(self, x: np.ndarray, shift_classes: np.ndarray | None = None) -> np.ndarray:
+        """Eq 4, 5, 7: x (N, 24) -> f_K (N, 6), the class means of exp(-|x-w|^2 / 2 sigma^2).
+
+        With `shift_classes` (a (6,) mask) every row's squared distances are taken
+        relative to its nearest sample of those classes, i.e. f_K times the common
+        factor exp(+d2_min / 2 sigma^2): no underflow, and the factor cancels in Eq 8
+        (the engine's pattern layer, docs/fixed-point.md)."""
         xs = np.clip(np.asarray(x, dtype=np.float64), 0.0, 1.0)  # the engine's unit clamp
         f = np.zeros((xs.shape[0], N_ACTIONS))
+        d2 = {}
         for k in range(N_ACTIONS):
             nk = int(self.n[k])
             if nk == 0:
                 continue
             w = np.clip(self.samples[k, :nk], 0.0, 1.0)
-            d2 = ((xs[:, None, :] - w[None, :, :]) ** 2).sum(axis=-1)  # y_j = d^T d
-            g = np.exp(-d2 / (2.0 * self.sigma**2))  # Eq 4
-            f[:, k] = g.sum(axis=1) / nk  # Eq 5, Eq 7 (constant factor cancels in Eq 8)
+            d2[k] = ((xs[:, None, :] - w[None, :, :]) ** 2).sum(axis=-1)  # y_j = d^T d
+        shift = np.zeros(xs.shape[0])
+        used = [k for k in d2 if shift_classes is not None and shift_classes[k]]
+        if used:
+            shift = np.min([d2[k].min(axis=1) for k in used], axis=0)
+        for k, dk in d2.items():
+            g = np.exp(-(dk - shift[:, None]) / (2.0 * self.sigma**2))  # Eq 4
+            f[:, k] = g.sum(axis=1) / dk.shape[1]  # Eq 5, Eq 7 (constant factor cancels in Eq 8)
         return f
 
     def priors(self) -> np.ndarray:
@@ -117,7 +128,8 @@ class PNN:
     def posteriors(self, x: np.ndarray) -> np.ndarray:
         """Eq 8: P(a^K | s) = h_K l_K f_K / sum (N, 6); all zero -> the priors, or uniform."""
         h = self.priors()
-        p = h * self.losses() * self.densities(x)
+        hl = h * self.losses()
+        p = hl * self.densities(x, shift_classes=hl > 0)  # shifted: the factor cancels below
         total = p.sum(axis=1, keepdims=True)
         fallback = h if h.sum() > 0 else np.full(N_ACTIONS, 1.0 / N_ACTIONS)
         return np.where(total > 0, p / np.where(total > 0, total, 1.0), fallback)

@@ -212,7 +212,9 @@ def float_features(p: FeatureParams, f: Frame, b: Ball, player: int) -> tuple[li
     passes = [_ofi_float(p, f.theirs, bx, by, r.x / Q, r.y / Q, margins)
               for i, r in enumerate(f.ours) if r.seen and i >= 1 and i != player]
     ofi_r = max(passes) if passes else 0.0
-    margins.append(1000.0 * min(ofi_g, ofi_r) if passes else math.inf)  # tiny OFIs: ill-posed ratio
+    # Eq 25's ratio of two small Q16 OFIs carries their relative rounding error (0.5 LSB in
+    # each): below 2000 LSB (0.03) that alone can exceed the bound, so it counts as a boundary.
+    margins.append(min(ofi_g, ofi_r) * Q - 2000.0 if passes else math.inf)
     s6 = math.exp(-tau[7] * _ratio(ofi_r, ofi_g, 1 / Q))  # Eq 25
     return [s1, s2, s3, s4, s5, s6], min(margins) if margins else math.inf
 

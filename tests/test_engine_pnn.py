@@ -1,21 +1,31 @@
-"""PNN (Eq 4-10): C == golden bit for bit, the documented fall-backs, the
-joint-state layout, and the distance to a float64 PNN."""
+"""PNN (Eq 4-10) and the policy's early exit: C == golden bit for bit, the documented
+fall-backs, the joint-state layout, the Q30 exponential's error bound, the distance
+of the posteriors to a float64 PNN (including states whose raw densities underflow),
+and the end-to-end float vs fixed decision agreement."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from engine_c.golden import pnn as gp
+from engine_c.golden import policy as gpol
 from engine_c.golden import tables as gt
+from engine_c.golden.fis import fis_defuzzify, fis_fire, fis_nearest_action
 from engine_c.tables import build_tables
 
 Q16_ONE = 65536
+Q30_ONE = 1 << 30
 I32 = st.integers(-(2**31), 2**31 - 1)
+I64 = st.integers(-(2**63), 2**63 - 1)
+
+EXP_BOUND_LSB_Q30 = 1.5  # docs/fixed-point.md (measured 1.38)
+POSTERIOR_BOUND_LSB = 1.0  # docs/fixed-point.md: Q16 LSB against float64 (measured 0.51)
 
 
 @pytest.fixture(scope="module")
@@ -33,11 +43,12 @@ class Loaded:
         self.g = gt.mirosot_tables_load(data)[1]
 
 
-def pnn_table(seed: int, counts=None, losses=None, n_max: int = 6) -> bytes:  # noqa: ANN001
+def pnn_table(seed: int, counts=None, losses=None, n_max: int = 6,  # noqa: ANN001
+              sigma: float | None = None) -> bytes:
     rng = np.random.default_rng(seed)
     return build_tables(
         np.full(729, 2),
-        params={"pnn_sigma": float(rng.uniform(0.1, 0.8))},
+        params={"pnn_sigma": float(rng.uniform(0.1, 0.8)) if sigma is None else sigma},
         pnn_samples=[rng.uniform(0, 1, (int(rng.integers(0, n_max + 1)), 24)) for _ in range(6)],
         pnn_class_counts=counts if counts is not None else rng.integers(0, 500, 6).tolist(),
         pnn_losses=losses if losses is not None else rng.uniform(0, 10, 6).tolist(),
@@ -45,13 +56,63 @@ def pnn_table(seed: int, counts=None, losses=None, n_max: int = 6) -> bytes:  # 
     )
 
 
+# --- pattern layer ------------------------------------------------------------------
+
+
 @settings(max_examples=50)
 @given(s=st.lists(I32, min_size=24, max_size=24), w=st.lists(I32, min_size=24, max_size=24),
-       dim=st.integers(-3, 30), sigma=I32)  # fmt: skip
-def test_pattern_matches_golden(eng, s: list[int], w: list[int], dim: int, sigma: int) -> None:
-    c = eng.lib.pnn_pattern(eng.ffi.new("q16_t[24]", s), eng.ffi.new("q16_t[24]", w), dim, sigma)
-    assert c == gp.pnn_pattern(s, w, dim, sigma)
-    assert 0 <= c <= Q16_ONE
+       dim=st.integers(-3, 30))  # fmt: skip
+def test_sq_distance_exact_and_matches_golden(eng, s: list[int], w: list[int], dim: int) -> None:
+    c = eng.lib.pnn_sq_distance(eng.ffi.new("q16_t[24]", s), eng.ffi.new("q16_t[24]", w), dim)
+    assert c == gp.pnn_sq_distance(s, w, dim)
+    n = min(max(dim, 0), 24)
+    su, wu = np.clip(s, 0, Q16_ONE)[:n], np.clip(w, 0, Q16_ONE)[:n]
+    assert c == int(((su - wu).astype(np.int64) ** 2).sum())  # exact Q32
+
+
+@settings(max_examples=300)
+@given(x=st.one_of(I64, st.integers(0, 23 << 24), st.integers(-5, 1 << 20)))
+@example(x=0)
+@example(x=-1)
+@example(x=(22 << 24) - 1)
+@example(x=22 << 24)
+@example(x=2**63 - 1)
+def test_exp_neg_q30_matches_golden(eng, x: int) -> None:
+    c = eng.lib.pnn_exp_neg_q30(x)
+    assert c == gp.pnn_exp_neg_q30(x)
+    assert 0 <= c <= Q30_ONE
+    if x <= 0:
+        assert c == Q30_ONE
+    if x >= 22 << 24:
+        assert c == 0
+
+
+def test_exp_neg_q30_float_bound(eng) -> None:
+    """Every 61st code of [0, 1) (each table interval and Taylor remainder) and 200 000
+    random codes of [0, 22]: within EXP_BOUND_LSB_Q30 of math.exp, monotone."""
+    rng = np.random.default_rng(3)
+    xs = np.concatenate([np.arange(0, 1 << 24, 61), rng.integers(0, 22 << 24, 200_000)])
+    xs.sort()
+    arr = eng.ffi.new("int64_t[]", xs.tolist())
+    got = np.array([eng.lib.pnn_exp_neg_q30(arr[i]) for i in range(len(xs))], dtype=np.float64)
+    ref = np.exp(-xs / 2.0**24) * 2.0**30
+    worst = float(np.abs(got - ref).max())
+    assert worst <= EXP_BOUND_LSB_Q30, worst
+    assert np.all(np.diff(got) <= 1)  # non-increasing up to a rounding step
+
+
+@settings(max_examples=100)
+@given(d2=st.integers(0, 24 << 32), d2_min=st.integers(0, 24 << 32), sigma=I32)
+@example(d2=24 << 32, d2_min=0, sigma=1)  # the largest ratio: capped, no overflow
+def test_pattern_matches_golden(eng, d2: int, d2_min: int, sigma: int) -> None:
+    c = eng.lib.pnn_pattern(d2, d2_min, sigma)
+    assert c == gp.pnn_pattern(d2, d2_min, sigma)
+    assert 0 <= c <= Q30_ONE
+    if d2 <= d2_min:
+        assert c == Q30_ONE  # Eq 4 relative to the nearest sample: exactly 1
+
+
+# --- densities and posteriors -------------------------------------------------------
 
 
 @settings(max_examples=30)
@@ -60,17 +121,32 @@ def test_pattern_matches_golden(eng, s: list[int], w: list[int], dim: int, sigma
 def test_posteriors_match_golden(eng, seed: int, joint: list[int]) -> None:
     t = Loaded(eng, pnn_table(seed))
     cj = eng.ffi.new("q16_t[24]", joint)
-    f = eng.ffi.new("q16_t[6]")
-    eng.lib.pnn_class_densities(t.c, cj, f)
-    assert list(f) == gp.pnn_class_densities(t.g, joint)
+    f = eng.ffi.new("q30_t[6]")
+    any_c = eng.lib.pnn_class_densities(t.c, cj, f)
+    assert (list(f), any_c) == gp.pnn_class_densities(t.g, joint)
     h = eng.ffi.new("q16_t[6]")
     eng.lib.pnn_priors(t.c, h)
     assert list(h) == gp.pnn_priors(t.g)
     post = eng.ffi.new("q16_t[6]")
     eng.lib.pnn_posteriors(t.c, cj, post)
     assert list(post) == gp.pnn_posteriors(t.g, joint)
-    assert abs(sum(post) - Q16_ONE) <= 6 or sum(post) == sum(h)
+    assert abs(sum(post) - Q16_ONE) <= 6 or list(post) == list(h) or list(post) == [10923] * 6
     assert eng.lib.pnn_predict(post) == gp.pnn_predict(list(post))
+
+
+@settings(max_examples=20)
+@given(seed=st.integers(0, 2**32 - 1), counts=st.lists(st.integers(0, 1 << 24), min_size=6,
+       max_size=6), losses=st.lists(st.sampled_from([0.0, 1 / 65536, 1.0, 1024.0]),
+       min_size=6, max_size=6))  # fmt: skip
+def test_extreme_counts_and_losses_match_golden(eng, seed: int, counts: list[int],
+                                                losses: list[float]) -> None:
+    """v_K up to 2^24 and l_K up to 1024 (Eq 8 products up to 2^80, 128-bit in C)."""
+    t = Loaded(eng, pnn_table(seed, counts=counts, losses=losses, n_max=64))
+    joint = np.random.default_rng(seed).integers(0, Q16_ONE + 1, 24).tolist()
+    post = eng.ffi.new("q16_t[6]")
+    eng.lib.pnn_posteriors(t.c, eng.ffi.new("q16_t[24]", joint), post)
+    assert list(post) == gp.pnn_posteriors(t.g, joint)
+    assert all(0 <= v <= Q16_ONE for v in post)
 
 
 def test_joint_state_layout(eng) -> None:
@@ -83,6 +159,19 @@ def test_joint_state_layout(eng) -> None:
         assert list(out) == expected == gp.pnn_joint_state(s_all, agent)
 
 
+def test_sample_row_accessor(eng) -> None:
+    t = Loaded(eng, pnn_table(5, n_max=6))
+    row = eng.ffi.new("q16_t[24]")
+    for k in range(6):
+        for j in range(int(t.g.pnn_n[k]) + 1):  # one past the end reads zeros
+            eng.lib.mirosot_tables_sample_row(t.c, k, j, row)
+            assert list(row) == [eng.lib.mirosot_tables_sample(t.c, k, j, i) for i in range(24)]
+            assert list(row) == gt.mirosot_tables_sample_row(t.g, k, j)
+    for k, j in ((-1, 0), (6, 0), (0, -1)):
+        eng.lib.mirosot_tables_sample_row(t.c, k, j, row)
+        assert list(row) == [0] * 24
+
+
 def test_no_evidence_falls_back_to_priors_then_uniform(eng) -> None:
     post = eng.ffi.new("q16_t[6]")
     joint = eng.ffi.new("q16_t[24]", [30000] * 24)
@@ -93,6 +182,27 @@ def test_no_evidence_falls_back_to_priors_then_uniform(eng) -> None:
     eng.lib.pnn_posteriors(priors_only.c, joint, post)
     assert list(post) == [16384, 0, 49152, 0, 0, 0]
     assert eng.lib.pnn_predict(post) == 3
+    # samples only in classes with h_K l_K = 0 (no count, or a zero loss): no evidence
+    rng = np.random.default_rng(1)
+    dead = Loaded(eng, build_tables(
+        np.full(729, 1), pnn_samples=[rng.uniform(0, 1, (2, 24))] * 6,
+        pnn_class_counts=[0, 5, 0, 0, 0, 0], pnn_losses=[1, 0, 1, 1, 1, 1], pnn_max_per_class=2))
+    eng.lib.pnn_posteriors(dead.c, joint, post)
+    assert list(post) == [0, Q16_ONE, 0, 0, 0, 0] == gp.pnn_posteriors(dead.g, [30000] * 24)
+
+
+def test_non_contributing_class_does_not_set_the_shift(eng) -> None:
+    """A sample on the state in a class with v_K = 0 must not push the contributing
+    classes' patterns to 0: class 2 (far, but the only evidence) keeps the posterior."""
+    on = np.full((1, 24), 0.5)
+    far = np.full((1, 24), 0.0)
+    empty = np.zeros((0, 24))
+    t = Loaded(eng, build_tables(np.full(729, 1), pnn_samples=[on, far] + [empty] * 4,
+                                 pnn_class_counts=[0, 10, 0, 0, 0, 0], pnn_max_per_class=1,
+                                 params={"pnn_sigma": 0.05}))  # fmt: skip
+    post = eng.ffi.new("q16_t[6]")
+    eng.lib.pnn_posteriors(t.c, eng.ffi.new("q16_t[24]", [Q16_ONE // 2] * 24), post)
+    assert list(post) == [0, Q16_ONE, 0, 0, 0, 0]
 
 
 def test_predicts_the_class_of_a_stored_sample(eng) -> None:
@@ -112,34 +222,148 @@ def test_predict_ties_to_lower_action(eng) -> None:
     assert eng.lib.pnn_predict(eng.ffi.new("q16_t[6]", [0] * 6)) == 1
 
 
-POSTERIOR_BOUND_LSB = 8.0  # docs/fixed-point.md
-EVIDENCE_LSB = 4096  # densities summing below 1/16: Q16 g loses precision (documented)
+def float_posteriors(t: gt.TablesView, joint: np.ndarray) -> np.ndarray:
+    """float64 Eq 4-9 on the table's (quantised) samples, in log space (no underflow)."""
+    s = np.clip(joint / Q16_ONE, 0, 1)
+    sigma = t.params[26] / Q16_ONE
+    hl = np.array([c * min(max(loss, 0), gt.PNN_LOSS_MAX) / Q16_ONE
+                   for c, loss in zip(t.pnn_class_count, t.pnn_loss, strict=True)])  # fmt: skip
+    logs = np.full(6, -np.inf)
+    for k in range(6):
+        if t.pnn_n[k] == 0 or hl[k] == 0:
+            continue
+        w = np.clip(np.array([gt.mirosot_tables_sample_row(t, k, j)
+                              for j in range(t.pnn_n[k])]) / Q16_ONE, 0, 1)  # fmt: skip
+        e = -((s - w) ** 2).sum(1) / (2 * sigma**2)
+        logs[k] = np.log(hl[k]) + np.logaddexp.reduce(e) - np.log(len(w))
+    p = np.exp(logs - logs.max())
+    return p / p.sum()
 
 
-def test_float_vs_fixed_posteriors(eng) -> None:
+@pytest.mark.parametrize("sigma", [0.05, 0.3, 0.8])
+def test_float_vs_fixed_posteriors(eng, sigma: float) -> None:
+    """Random states and states near stored samples (the case that matters), including
+    sigma = 0.05 where float64 exp(-d^2 / 2 sigma^2) itself underflows: every posterior
+    within POSTERIOR_BOUND_LSB of the float64 PNN."""
     worst = 0.0
-    checked = 0
     rng = np.random.default_rng(8)
-    for seed in range(6):
-        data = pnn_table(seed, counts=[50] * 6, losses=[1.0] * 6)
-        t = Loaded(eng, data)
-        sigma = t.g.params[26] / Q16_ONE
-        for _ in range(20):
-            joint = rng.integers(0, Q16_ONE + 1, 24)
+    for seed in range(4):
+        t = Loaded(eng, pnn_table(seed, counts=rng.integers(1, 1000, 6).tolist(),
+                                  losses=rng.uniform(0.01, 20, 6).tolist(), n_max=64,
+                                  sigma=sigma))  # fmt: skip
+        for trial in range(12):
+            if trial % 2 == 0:
+                joint = rng.integers(0, Q16_ONE + 1, 24)
+            else:
+                k = int(rng.integers(0, 6))
+                while t.g.pnn_n[k] == 0:
+                    k = (k + 1) % 6
+                j = int(rng.integers(0, t.g.pnn_n[k]))
+                base = np.array(gt.mirosot_tables_sample_row(t.g, k, j))
+                joint = np.clip(base + rng.normal(0, 0.1 * Q16_ONE, 24), 0, Q16_ONE).astype(int)
             post = eng.ffi.new("q16_t[6]")
             eng.lib.pnn_posteriors(t.c, eng.ffi.new("q16_t[24]", joint.tolist()), post)
-            s = joint / Q16_ONE
-            f = []
-            for k in range(6):
-                w = np.array([[gt.mirosot_tables_sample(t.g, k, j, i) for i in range(24)]
-                              for j in range(t.g.pnn_n[k])]) / Q16_ONE  # fmt: skip
-                f.append(np.exp(-((s - w) ** 2).sum(1) / (2 * sigma**2)).mean() if len(w) else 0)
-            f = np.array(f)
-            if f.sum() * Q16_ONE < EVIDENCE_LSB:
-                continue  # all densities a few LSB: fixed point falls back, float does not
-            checked += 1
-            ref = f / f.sum() * Q16_ONE
+            ref = float_posteriors(t.g, joint) * Q16_ONE
             worst = max(worst, float(np.abs(np.array(list(post)) - ref).max()))
-    assert checked >= 20, checked
+    print(f"sigma {sigma}: worst posterior error {worst:.3f} LSB")
     assert worst <= POSTERIOR_BOUND_LSB, worst
     assert math.isfinite(worst)
+
+
+# --- policy: the exact early exit of mode 0 -------------------------------------------
+
+
+def full_decide(t: gt.TablesView, s: list[int], posteriors: list[int]) -> int:
+    """Reference: every fired rule marginalised (Eq 12-13), then Eq 15 + Eq 26."""
+    fis = fis_fire(t, s, t.params[gpol.PARAM_RULE_PRUNE])
+    w = gpol.mirosot_policy_weights(posteriors, t.n_joint_teammates)
+    chosen = bytearray(t.consequents)
+    for j in range(729):
+        if fis.alpha[j]:
+            chosen[j] = gpol.argmax6(gpol.mirosot_policy_rule_q(t, j, w))
+    return fis_nearest_action(fis_defuzzify(fis, bytes(chosen)))
+
+
+_POLICY_TABLES: dict[tuple[int, float], bytes] = {}
+
+
+def policy_table(m: int, prune: float) -> bytes:
+    if (m, prune) not in _POLICY_TABLES:
+        rng = np.random.default_rng(m)
+        _POLICY_TABLES[(m, prune)] = build_tables(
+            rng.integers(1, 7, 729), q_values=rng.normal(0, 2, (729, 6 ** (1 + m))),
+            n_joint_teammates=m, params={"rule_prune": prune})
+    return _POLICY_TABLES[(m, prune)]
+
+
+S_STATE = st.lists(st.one_of(st.integers(0, Q16_ONE), st.sampled_from([0, Q16_ONE // 2])),
+                   min_size=6, max_size=6)
+POSTERIORS = st.lists(st.lists(st.integers(0, Q16_ONE), min_size=6, max_size=6), min_size=3,
+                      max_size=3)
+
+
+@settings(max_examples=25, deadline=None)
+@given(m=st.sampled_from([1, 2]), prune=st.sampled_from([0.0, 0.001, 0.01]), s=S_STATE,
+       post=POSTERIORS)  # fmt: skip
+def test_early_exit_equals_full_marginalisation(eng, m: int, prune: float, s: list[int],
+                                                post: list[list[int]]) -> None:
+    data = policy_table(m, prune)
+    t = Loaded(eng, data)
+    flat = [v for row in post for v in row]
+    sc = eng.ffi.new("mirosot_policy_scratch_t *")
+    got = eng.lib.mirosot_policy_decide(t.c, s, flat, sc)
+    stats: dict[str, int] = {}
+    assert got == gpol.mirosot_policy_decide(t.g, s, flat, stats) == full_decide(t.g, s, flat)
+    assert (sc.n_fired, sc.n_evaluated) == (stats["n_fired"], stats["n_evaluated"])
+    assert 0 <= sc.n_evaluated <= sc.n_fired
+    order = [sc.order[i] for i in range(sc.n_fired)]
+    alpha = [sc.fis.alpha[j] for j in order]
+    assert all(a >= b for a, b in zip(alpha, alpha[1:], strict=False))  # strongest first
+    assert sorted(order) == [j for j in range(729) if sc.fis.alpha[j]]
+
+
+def test_early_exit_skips_rules_on_the_default_rule_base(eng) -> None:
+    """On states of the default rule base far from a decision boundary, fewer rules than
+    fired are marginalised (the saving), and never a different action."""
+    import engine_c
+
+    base = gt.mirosot_tables_load(engine_c.default_tables())[1]
+    rng = np.random.default_rng(2)
+    data = build_tables(np.frombuffer(base.consequents, np.uint8).astype(int),
+                        q_values=rng.normal(0, 2, (729, 36)), n_joint_teammates=1)  # fmt: skip
+    t = Loaded(eng, data)
+    fired = evaluated = 0
+    for _ in range(40):
+        s = rng.integers(0, Q16_ONE + 1, 6).tolist()
+        post = rng.integers(0, Q16_ONE + 1, 18).tolist()
+        sc = eng.ffi.new("mirosot_policy_scratch_t *")
+        assert eng.lib.mirosot_policy_decide(t.c, s, post, sc) == full_decide(t.g, s, post)
+        fired += sc.n_fired
+        evaluated += sc.n_evaluated
+    assert evaluated < fired, (evaluated, fired)
+
+
+# --- end to end: fixed-point engine vs float policy ------------------------------------
+
+
+def test_end_to_end_decision_agreement(tmp_path: Path) -> None:
+    """A run with a full PNN (sigma 0.3, 24 dimensions: raw class densities ~1e-6): the C
+    engine's decisions over a 10 s match equal the float policy's in >= 99 %."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_trainer_export import make_run
+
+    from host_trainer.evaluate import play_evaluation
+    from host_trainer.export import export_tables
+    from host_trainer.float_policy import FloatPolicy
+    from host_trainer.quantize_report import agreement_report
+
+    make_run(tmp_path, seed=1)
+    data, _ = export_tables(tmp_path)
+    played = play_evaluation(data, "tier1", 1, 6, seconds=10.0)
+    rep = agreement_report(FloatPolicy.from_run(tmp_path), [played.log])
+    assert rep["decisions"] > 200
+    assert rep["prediction_agreement"] >= 0.99
+    assert rep["posterior_error"]["max"] <= 2e-4
+    assert rep["agreement"] >= 0.99, rep["agreement"]

@@ -55,6 +55,7 @@ void mirosot_engine_reset(engine_t *e)
         e->actions[i] = 0;
         e->prev_wheel[i][0] = 0;
         e->prev_wheel[i][1] = 0;
+        mirosot_stuck_reset(&e->stuck[i]);
     }
     for (i = 0; i < MIROSOT_FIELD_PLAYERS; i++) {
         mirosot_features_t *f = &e->features[i];
@@ -146,6 +147,13 @@ int32_t mirosot_engine_step(engine_t *e, const mirosot_frame_t *frame, mirosot_c
         for (i = 1; i < MIROSOT_ROBOTS; i++) mirosot_skill_wheels(&w, i, e->actions[i], wheels[i]);
     } else {
         for (i = 0; i < MIROSOT_ROBOTS; i++) mirosot_setplay_wheels(&w, gs, i, wheels[i]);
+    }
+    for (i = 0; i < MIROSOT_ROBOTS; i++) { /* stuck detector: may override with a recovery */
+        const q16_t *v = e->sp.v;
+        mirosot_stuck_apply(&e->stuck[i], &f.ours[i], e->prev_wheel[i],
+                            q16_round_to_int(v[MIROSOT_SKILL_STUCK_FRAMES]), v[MIROSOT_SKILL_STUCK_MOVE],
+                            q16_round_to_int(v[MIROSOT_SKILL_RECOVER_FRAMES]),
+                            v[MIROSOT_SKILL_RECOVER_SPEED], wheels[i]);
     }
     for (i = 0; i < MIROSOT_ROBOTS; i++) {
         int32_t k;

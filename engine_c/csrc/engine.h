@@ -44,6 +44,7 @@ typedef struct {
     mirosot_features_t features[4]; /* of robots 1..4 at the last decision */
     q16_t posteriors[4][6];       /* PNN posteriors of robots 1..4 at the last decision */
     int32_t prev_wheel[5][2];     /* the previous commands, for the acceleration limit */
+    mirosot_stuck_t stuck[5];     /* stuck detector per robot (motion.h) */
     mirosot_policy_scratch_t scratch;
 } engine_t;
 

@@ -37,6 +37,7 @@ void mirosot_keeper_target(const mirosot_world_t *w, mirosot_target_t *t)
     t->heading = Q16_HALF_PI;
     t->use_heading = 1;
     t->speed = v[MIROSOT_SKILL_KEEPER_SPEED];
+    t->avoid = 0; /* the keeper holds its arc */
 }
 
 void mirosot_keeper_wheels(const mirosot_world_t *w, q16_t wheels[2])

@@ -46,3 +46,78 @@ int32_t mirosot_motion_limit(q16_t wheel, int32_t previous, int32_t limit, int32
     if (v < -(int64_t)limit) v = -(int64_t)limit;
     return (int32_t)v;
 }
+
+void mirosot_motion_avoid(const mirosot_frame_t *f, int32_t self, q16_t clearance,
+                          mirosot_target_t *t)
+{
+    const mirosot_robot_t *me = &f->ours[self];
+    q16_t ux, uy, rho = geom_unit(q16_sub(t->x, me->x), q16_sub(t->y, me->y), &ux, &uy);
+    q16_t best = Q16_MAX, wx = 0, wy = 0, xlim, ylim;
+    int32_t i, found = 0;
+    if (rho <= clearance) return;
+    for (i = 0; i < 2 * MIROSOT_ROBOTS; i++) {
+        const mirosot_robot_t *o = i < MIROSOT_ROBOTS ? &f->ours[i] : &f->theirs[i - MIROSOT_ROBOTS];
+        q16_t rx, ry, proj, lat, side;
+        if (i == self || !o->seen) continue;
+        rx = q16_sub(o->x, me->x);
+        ry = q16_sub(o->y, me->y);
+        proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy));
+        lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux)); /* along n = (uy, -ux) */
+        if (proj <= 0 || proj >= q16_sub(rho, clearance) || q16_abs(lat) >= clearance
+            || proj >= best) continue;
+        best = proj;
+        side = lat >= 0 ? q16_neg(clearance) : clearance; /* pass on the far side */
+        if (proj < clearance) side = 2 * side; /* already close: swing wider, no grazing */
+        /* beside the obstacle and one clearance past it, so the robot never
+         * arrives at the waypoint (and stops) before the obstacle is behind it */
+        wx = q16_add(q16_add(o->x, q16_mul(side, uy)), q16_mul(clearance, ux));
+        wy = q16_add(q16_sub(o->y, q16_mul(side, ux)), q16_mul(clearance, uy));
+        found = 1;
+    }
+    if (!found) return;
+    xlim = q16_sub(MIROSOT_HALF_LENGTH, MIROSOT_ROBOT_HALF);
+    ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF);
+    t->x = q16_clamp(wx, q16_neg(xlim), xlim);
+    t->y = q16_clamp(wy, q16_neg(ylim), ylim);
+    t->use_heading = 0;
+}
+
+void mirosot_stuck_reset(mirosot_stuck_t *s)
+{
+    s->ax = 0;
+    s->ay = 0;
+    s->still = 0;
+    s->recover = 0;
+    s->dir = 1;
+}
+
+void mirosot_stuck_apply(mirosot_stuck_t *s, const mirosot_robot_t *r, const int32_t prev[2],
+                         int32_t frames, q16_t move, int32_t recover_frames, q16_t recover_speed,
+                         q16_t wheels[2])
+{
+    int64_t push = ((int64_t)prev[0] + prev[1]) / 2;
+    if (!r->seen) return; /* no evidence this frame: keep the state */
+    if (s->recover == 0) {
+        if (geom_dist(r->x, r->y, s->ax, s->ay) > move) {
+            s->ax = r->x;
+            s->ay = r->y;
+            s->still = 0;
+        } else if (push >= MIROSOT_STUCK_PUSH || push <= -MIROSOT_STUCK_PUSH) {
+            s->still++;
+        } else {
+            s->still = 0;
+        }
+        if (s->still < frames) return;
+        s->still = 0;
+        s->recover = recover_frames;
+        s->dir = push > 0 ? 1 : -1;
+    }
+    if (s->recover > 0) {
+        q16_t back = s->dir > 0 ? q16_neg(recover_speed) : recover_speed;
+        s->recover--;
+        s->ax = r->x;
+        s->ay = r->y;
+        wheels[0] = back;
+        wheels[1] = back / 4;
+    }
+}

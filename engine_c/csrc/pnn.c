@@ -3,6 +3,19 @@
 
 #define SIGMA_CAP (1 << 26) /* sigma <= 1024.0 keeps 2 sigma^2 (Q32) < 2^54 */
 #define NORM_BITS 46        /* posteriors: products scaled below 2^46 before * 2^16 */
+#define EXP_ZERO_WHOLE 22   /* exp(-22) * 2^30 = 0.30: rounds to 0 */
+#define MAX_SAMPLES (MIROSOT_N_ACTIONS * MIROSOT_PNN_MAX_PER_CLASS)
+
+/* round(exp(-i) * 2^30), i = 0..21, and round(exp(-j/16) * 2^30), j = 0..15
+ * (math.exp; the golden model holds the same integers). */
+static const int64_t EXP_INT_Q30[EXP_ZERO_WHOLE] = {
+    1073741824, 395007542, 145315154, 53458458, 19666268, 7234816, 2661540, 979126,
+    360200, 132510, 48748, 17933, 6597, 2427, 893, 328, 121, 44, 16, 6, 2, 1,
+};
+static const int64_t EXP_SIXTEENTH_Q30[16] = {
+    1073741824, 1008687096, 947573834, 890163238, 836230973, 785566300, 737971244, 693259826,
+    651257337, 611799650, 574732583, 539911296, 507199724, 476470046, 447602185, 420483340,
+};
 
 void pnn_joint_state(const q16_t *s_all, int32_t agent, q16_t *joint)
 {
@@ -21,41 +34,117 @@ void pnn_joint_state(const q16_t *s_all, int32_t agent, q16_t *joint)
     }
 }
 
-static int64_t unit(q16_t v) { return q16_clamp(v, 0, Q16_ONE); }
+/* clamp to [0, Q16_ONE]; local (q16_clamp is in another unit: a call per component) */
+static int64_t unit(q16_t v) { return v < 0 ? 0 : (v > Q16_ONE ? Q16_ONE : v); }
 
-q16_t pnn_pattern(const q16_t *s, const q16_t *w, int32_t dim, q16_t sigma)
+int64_t pnn_sq_distance(const q16_t *s, const q16_t *w, int32_t dim)
 {
     const int32_t n = dim < 0 ? 0 : (dim > MIROSOT_PNN_DIM ? MIROSOT_PNN_DIM : dim);
-    int64_t d2 = 0; /* squared distance, Q32, < 24 * 2^32 */
+    int64_t d2 = 0; /* Q32, < 24 * 2^32 */
     for (int32_t i = 0; i < n; i++) {
         const int64_t d = unit(s[i]) - unit(w[i]);
         d2 += d * d;
     }
-    const int64_t sig = sigma < 1 ? 1 : (sigma > SIGMA_CAP ? SIGMA_CAP : sigma);
-    const int64_t den = 2 * sig * sig;                 /* 2 sigma^2, Q32 */
-    const int64_t x = (d2 * Q16_ONE + den / 2) / den; /* Q16, half up (non-negative) */
-    return q16_exp_neg(q16_sat(x));                    /* Eq 4 */
+    return d2;
 }
 
-void pnn_class_densities(const mirosot_tables_t *t, const q16_t *joint, q16_t *f)
+/* pnn_sq_distance over all MIROSOT_PNN_DIM components, s already clamped (hot loop) */
+static int64_t sq_distance_row(const q16_t *s, const q16_t *w)
+{
+    int64_t d2 = 0;
+    for (int i = 0; i < MIROSOT_PNN_DIM; i++) {
+        const int64_t d = s[i] - unit(w[i]);
+        d2 += d * d;
+    }
+    return d2;
+}
+
+/* x * y / 2^30 for non-negative Q30 values, half up (a shift of a non-negative value) */
+static int64_t mul_q30(int64_t x, int64_t y) { return (x * y + (INT64_C(1) << 29)) >> 30; }
+
+q30_t pnn_exp_neg_q30(int64_t x_q24)
+{
+    if (x_q24 <= 0) {
+        return Q30_ONE;
+    }
+    const int64_t whole = x_q24 >> 24;
+    if (whole >= EXP_ZERO_WHOLE) {
+        return 0;
+    }
+    /* exp(-x) = exp(-whole) exp(-j/16) exp(-r), r < 1/16: the last by its Taylor
+     * series to r^5 (truncation r^6/720 < 0.1 LSB), Horner in Q30, half up */
+    const int64_t j = (x_q24 >> 20) & 15;
+    const int64_t r = (x_q24 & 0xFFFFF) << 6; /* Q24 -> Q30 */
+    int64_t e = Q30_ONE - (r + 2) / 5;
+    e = Q30_ONE - (mul_q30(r, e) + 2) / 4;
+    e = Q30_ONE - (mul_q30(r, e) + 1) / 3;
+    e = Q30_ONE - (mul_q30(r, e) + 1) / 2;
+    e = Q30_ONE - mul_q30(r, e);
+    return (q30_t)mul_q30(EXP_INT_Q30[whole], mul_q30(EXP_SIXTEENTH_Q30[j], e));
+}
+
+q30_t pnn_pattern(int64_t d2, int64_t d2_min, q16_t sigma)
+{
+    const int64_t sig = sigma < 1 ? 1 : (sigma > SIGMA_CAP ? SIGMA_CAP : sigma);
+    const int64_t den = 2 * sig * sig; /* 2 sigma^2, Q32 */
+    const int64_t rel = d2 - d2_min;   /* Q32; the factor exp(-d2_min/2 sigma^2) cancels in Eq 8 */
+    if (rel <= 0) {
+        return Q30_ONE;
+    }
+    if (rel >= EXP_ZERO_WHOLE * den) {
+        return 0; /* x >= 22 (Q24 rounding only adds): the result is 0, skip the division */
+    }
+    const int64_t capped = rel > (INT64_C(1) << 37) ? (INT64_C(1) << 37) : rel; /* keeps * 2^24 < 2^62 */
+    return pnn_exp_neg_q30((capped * (INT64_C(1) << 24) + den / 2) / den); /* Eq 4, x in Q24 half up */
+}
+
+/* v_K l_K (Eq 9 numerator times Eq 10 loss): < 2^24 * 2^26 = 2^50 */
+static int64_t prior_loss(const mirosot_tables_t *t, int k)
+{
+    const q16_t l = t->pnn_loss[k];
+    return (int64_t)t->pnn_class_count[k] * (l < 0 ? 0 : (l > MIROSOT_PNN_LOSS_MAX ? MIROSOT_PNN_LOSS_MAX : l));
+}
+
+int32_t pnn_class_densities(const mirosot_tables_t *t, const q16_t *joint, q30_t *f)
 {
     const q16_t sigma = t->params[MIROSOT_PARAM_PNN_SIGMA];
-    q16_t w[MIROSOT_PNN_DIM];
+    q16_t w[MIROSOT_PNN_DIM], s[MIROSOT_PNN_DIM];
+    int64_t d2[MAX_SAMPLES];
+    int64_t d2_min = INT64_MAX;
+    int32_t any = 0, used = 0;
+    for (int i = 0; i < MIROSOT_PNN_DIM; i++) {
+        s[i] = (q16_t)unit(joint[i]); /* once, not per sample */
+    }
+    /* pass 1: squared distances, each sample row read once; the smallest over the
+     * samples of the contributing classes (h_K l_K > 0) */
     for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
         const int32_t n = (int32_t)t->pnn_n[k];
-        if (n == 0) {
-            f[k] = 0;
+        const int32_t contributes = n > 0 && prior_loss(t, k) > 0;
+        for (int32_t j = 0; contributes && j < n && used < MAX_SAMPLES; j++) {
+            mirosot_tables_sample_row(t, k, j, w);
+            d2[used] = sq_distance_row(s, w);
+            if (d2[used] < d2_min) {
+                d2_min = d2[used];
+            }
+            used++;
+        }
+        any |= contributes;
+    }
+    /* pass 2: Eq 4 relative to the nearest sample, Eq 5 sums, Eq 7 means */
+    used = 0;
+    for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
+        const int32_t n = (int32_t)t->pnn_n[k];
+        f[k] = 0;
+        if (n == 0 || prior_loss(t, k) == 0) {
             continue;
         }
-        int64_t sum = 0;
-        for (int32_t j = 0; j < n; j++) {
-            for (int i = 0; i < MIROSOT_PNN_DIM; i++) {
-                w[i] = mirosot_tables_sample(t, k, j, i);
-            }
-            sum += pnn_pattern(joint, w, MIROSOT_PNN_DIM, sigma); /* Eq 5 */
+        int64_t sum = 0; /* <= 64 * 2^30 */
+        for (int32_t j = 0; j < n && used < MAX_SAMPLES; j++) {
+            sum += pnn_pattern(d2[used++], d2_min, sigma); /* Eq 4, Eq 5 */
         }
-        f[k] = (q16_t)((sum + n / 2) / n); /* Eq 7: the 1/n_K mean, half up */
+        f[k] = (q30_t)((sum + n / 2) / n); /* Eq 7: the 1/n_K mean, half up */
     }
+    return any;
 }
 
 void pnn_priors(const mirosot_tables_t *t, q16_t *h)
@@ -69,39 +158,88 @@ void pnn_priors(const mirosot_tables_t *t, q16_t *h)
     }
 }
 
+/* Unsigned 128-bit value as two 64-bit words, for the exact Eq 8 products. */
+typedef struct {
+    uint64_t hi, lo;
+} u128_t;
+
+/* a * b for a < 2^63, b < 2^32: a = a1 2^32 + a0, both partial products < 2^63 */
+static u128_t mul_u64_u32(uint64_t a, uint32_t b)
+{
+    const uint64_t p0 = (a & 0xFFFFFFFFu) * b;
+    const uint64_t p1 = (a >> 32) * b;
+    u128_t r;
+    r.lo = p0 + (p1 << 32);
+    r.hi = (p1 >> 32) + (r.lo < p0 ? 1u : 0u);
+    return r;
+}
+
+static u128_t add_u128(u128_t a, u128_t b)
+{
+    u128_t r;
+    r.lo = a.lo + b.lo;
+    r.hi = a.hi + b.hi + (r.lo < a.lo ? 1u : 0u);
+    return r;
+}
+
+static int bit_length_u128(u128_t a)
+{
+    int n = 0;
+    uint64_t w = a.hi != 0 ? a.hi : a.lo;
+    while (w != 0) {
+        w >>= 1;
+        n++;
+    }
+    return a.hi != 0 ? n + 64 : n;
+}
+
+/* floor(a / 2^s) for 0 <= s < 128, the result known to fit in 64 bits */
+static uint64_t shr_u128(u128_t a, int s)
+{
+    if (s == 0) {
+        return a.lo;
+    }
+    if (s >= 64) {
+        return a.hi >> (s - 64);
+    }
+    return (a.lo >> s) | (a.hi << (64 - s));
+}
+
 void pnn_posteriors(const mirosot_tables_t *t, const q16_t *joint, q16_t *post)
 {
-    q16_t h[MIROSOT_N_ACTIONS];
-    q16_t f[MIROSOT_N_ACTIONS];
-    int64_t p[MIROSOT_N_ACTIONS];
-    pnn_priors(t, h);
-    pnn_class_densities(t, joint, f);
-    int64_t total = 0;
-    int64_t h_total = 0;
+    q30_t f[MIROSOT_N_ACTIONS];
+    u128_t p[MIROSOT_N_ACTIONS];
+    u128_t total = {0, 0};
+    const int32_t any = pnn_class_densities(t, joint, f);
     for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
-        const int64_t loss = q16_clamp(t->pnn_loss[k], 0, MIROSOT_PNN_LOSS_MAX);
-        p[k] = (int64_t)h[k] * loss * f[k]; /* Eq 8 numerator, Q48 < 2^58 */
-        total += p[k];
-        h_total += h[k];
+        /* Eq 8 numerator h_K l_K f_K with h_K = v_K / v: the common 1/v cancels, so
+         * v_K l_K f_K (< 2^50 * 2^30) exactly, in 128 bits */
+        p[k] = mul_u64_u32((uint64_t)prior_loss(t, k), (uint32_t)f[k]);
+        total = add_u128(total, p[k]);
     }
-    if (total == 0) {
+    if (!any || (total.hi == 0 && total.lo == 0)) {
         /* No evidence: fall back to the priors, or uniform without counts. */
+        q16_t h[MIROSOT_N_ACTIONS];
+        int64_t h_total = 0;
+        pnn_priors(t, h);
+        for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
+            h_total += h[k];
+        }
         for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
             post[k] = h_total == 0 ? (Q16_ONE + 3) / 6 : h[k];
         }
         return;
     }
-    int shift = 0;
-    while ((total >> shift) >= (INT64_C(1) << NORM_BITS)) {
-        shift++;
-    }
+    const int bits = bit_length_u128(total);
+    const int shift = bits > NORM_BITS ? bits - NORM_BITS : 0;
+    int64_t scaled[MIROSOT_N_ACTIONS];
     int64_t scaled_total = 0;
     for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
-        p[k] >>= shift; /* non-negative: a floor */
-        scaled_total += p[k];
+        scaled[k] = (int64_t)shr_u128(p[k], shift); /* a floor, < 2^46 */
+        scaled_total += scaled[k];
     }
     for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
-        post[k] = (q16_t)((p[k] * Q16_ONE + scaled_total / 2) / scaled_total); /* Eq 8 normalised */
+        post[k] = (q16_t)((scaled[k] * Q16_ONE + scaled_total / 2) / scaled_total); /* Eq 8 normalised */
     }
 }
 

@@ -92,12 +92,66 @@ static int32_t argmax6(const q16_t *q)
     return best + 1;
 }
 
+/* true when rule a comes before rule b: stronger first, ties by lower index */
+static int before(const q30_t *alpha, int32_t a, int32_t b)
+{
+    return alpha[a] > alpha[b] || (alpha[a] == alpha[b] && a < b);
+}
+
+/* restore the heap property below root in idx[0..end): the last of before() on top */
+static void sift_down(const q30_t *alpha, int32_t *idx, int32_t root, int32_t end)
+{
+    int32_t child;
+    while ((child = 2 * root + 1) < end) {
+        if (child + 1 < end && before(alpha, idx[child], idx[child + 1])) child++;
+        if (!before(alpha, idx[root], idx[child])) return;
+        const int32_t tmp = idx[root];
+        idx[root] = idx[child];
+        idx[child] = tmp;
+        root = child;
+    }
+}
+
+/* Heap sort of idx[0..n) into the order of before() (no recursion, O(n log n)). */
+static void sort_by_strength(const q30_t *alpha, int32_t *idx, int32_t n)
+{
+    int32_t i;
+    for (i = n / 2 - 1; i >= 0; i--) sift_down(alpha, idx, i, n);
+    for (i = n - 1; i > 0; i--) {
+        const int32_t tmp = idx[0];
+        idx[0] = idx[i];
+        idx[i] = tmp;
+        sift_down(alpha, idx, 0, i);
+    }
+}
+
+/* Eq 15 (as fis_defuzzify, from raw strengths) then Eq 26, for a numerator num */
+static int32_t action_of_numerator(int64_t num, int64_t sum)
+{
+    return fis_nearest_action((q16_t)((num * Q16_ONE + sum / 2) / sum)); /* num <= 6 sum < 2^43 */
+}
+
+static void rule_q(const mirosot_tables_t *t, mirosot_policy_scratch_t *sc, int32_t j, int32_t nz,
+                   int32_t n)
+{
+    q16_t *q = &sc->q_rule_action[j * MIROSOT_N_ACTIONS];
+    if (4 * nz <= 3 * n)
+        mirosot_policy_rule_q_sparse(t, j, sc->nz_index, sc->nz_weight, nz, n, q);
+    else
+        mirosot_policy_rule_q(t, j, sc->weights, n, q);
+    sc->chosen[j] = (uint8_t)argmax6(q);
+    sc->n_evaluated++;
+}
+
 int32_t mirosot_policy_decide(const mirosot_tables_t *t, const q16_t s[6],
                               const q16_t *posteriors, mirosot_policy_scratch_t *sc)
 {
-    int32_t qmax = t->params[MIROSOT_PARAM_SELECTION_MODE] != 0, j, n, nz = 0, k;
+    int32_t qmax = t->params[MIROSOT_PARAM_SELECTION_MODE] != 0, j, n, nz = 0, k, i;
+    int64_t rest = 0, known = 0;
     fis_fire(t, s, t->params[MIROSOT_PARAM_RULE_PRUNE], &sc->fis);
     n = mirosot_policy_weights(posteriors, t->n_joint_teammates, sc->weights);
+    sc->n_fired = 0;
+    sc->n_evaluated = 0;
     if (!mirosot_tables_has_q(t) || n * MIROSOT_N_ACTIONS != t->n_joint) {
         /* compact table: the greedy consequents, Eq 15 + Eq 26 */
         return fis_nearest_action(fis_defuzzify(&sc->fis, t->consequents));
@@ -110,17 +164,26 @@ int32_t mirosot_policy_decide(const mirosot_tables_t *t, const q16_t s[6],
         }
     }
     for (j = 0; j < MIROSOT_N_RULES; j++) {
-        q16_t *q = &sc->q_rule_action[j * MIROSOT_N_ACTIONS];
-        if (sc->fis.alpha[j] == 0) {
-            sc->chosen[j] = t->consequents[j]; /* not fired: never weighed */
-            continue;
+        sc->chosen[j] = t->consequents[j]; /* not marginalised: never weighed */
+        if (sc->fis.alpha[j] != 0) {
+            sc->order[sc->n_fired++] = j;
+            rest += sc->fis.alpha[j];
         }
-        if (4 * nz <= 3 * n)
-            mirosot_policy_rule_q_sparse(t, j, sc->nz_index, sc->nz_weight, nz, n, q);
-        else
-            mirosot_policy_rule_q(t, j, sc->weights, n, q);
-        sc->chosen[j] = (uint8_t)argmax6(q);
     }
-    if (qmax) return fis_qmax_action(&sc->fis, sc->q_rule_action, 0);
-    return fis_nearest_action(fis_defuzzify(&sc->fis, sc->chosen)); /* Eq 15, Eq 26 */
+    if (qmax || sc->fis.sum <= 0) {
+        for (i = 0; i < sc->n_fired; i++) rule_q(t, sc, sc->order[i], nz, n);
+        if (qmax) return fis_qmax_action(&sc->fis, sc->q_rule_action, 0);
+        return fis_nearest_action(fis_defuzzify(&sc->fis, sc->chosen)); /* Eq 15, Eq 26 */
+    }
+    sort_by_strength(sc->fis.alpha, sc->order, sc->n_fired);
+    for (i = 0; i < sc->n_fired; i++) {
+        /* the rules left move Eq 15's numerator within [known + rest, known + 6 rest] */
+        const int32_t lo = action_of_numerator(known + rest, sc->fis.sum);
+        if (lo == action_of_numerator(known + MIROSOT_N_ACTIONS * rest, sc->fis.sum)) return lo;
+        j = sc->order[i];
+        rule_q(t, sc, j, nz, n);
+        known += (int64_t)sc->fis.alpha[j] * sc->chosen[j];
+        rest -= sc->fis.alpha[j];
+    }
+    return action_of_numerator(known, sc->fis.sum); /* Eq 15, Eq 26 over every fired rule */
 }

@@ -8,10 +8,15 @@
  * increasing robot index, the first m of them. The product weights
  * W = P2 * P3 * ... are computed once per player (chained q16_mul in teammate
  * order), then each rule's sum is accumulated exactly in int64 and rounded
- * once (half away from zero). Pruning (the table's threshold, fis_fire) is
- * what keeps this cheap: only surviving rules are marginalised; and when at
- * least a quarter of the weights are exactly 0 (peaked posteriors), only the
- * non-zero ones are visited (the same sum: zero terms add nothing).
+ * once (half away from zero). Pruning (the table's threshold, fis_fire) bounds
+ * the rules considered; when at least a quarter of the weights are exactly 0
+ * (peaked posteriors), only the non-zero ones are visited (the same sum: zero
+ * terms add nothing).
+ * Early exit in mode 0 (exact, the same action as marginalising every fired
+ * rule): the fired rules are marginalised strongest first; Eq 15's numerator
+ * sum_j alpha_j a_j* then lies in [known + R, known + 6 R] (R the strengths
+ * not yet marginalised, each a_j* in 1..6), and Eq 15 + Eq 26 are monotone in
+ * it, so once both ends give the same action the remaining rules are skipped.
  * Selection: mode 0, Eq 15 over the per-rule actions and the nearest action
  * (Eq 26); mode 1, q-max: argmax_a sum_j alpha_bar_j q_j(a).
  * Without q values (a compact table) the table's greedy consequents are the
@@ -33,7 +38,10 @@ typedef struct {
     int32_t nz_index[216];           /* indices of the non-zero weights ... */
     q16_t nz_weight[216];            /* ... and their values */
     uint8_t chosen[729];             /* per-rule action a_j* */
-    q16_t q_rule_action[4374];       /* 729 x 6 marginal q values (rules that fired) */
+    q16_t q_rule_action[4374];       /* 729 x 6 marginal q values (rules marginalised) */
+    int32_t order[729];              /* fired rules, strongest first (ties: lower index) */
+    int32_t n_fired;                 /* rules with alpha > 0 after pruning */
+    int32_t n_evaluated;             /* rules marginalised by the last decide */
 } mirosot_policy_scratch_t;
 int32_t mirosot_policy_weights(const q16_t *posteriors, int32_t m, q16_t *weights);
 void mirosot_policy_rule_q(const mirosot_tables_t *t, int32_t rule, const q16_t *weights,

@@ -16,7 +16,7 @@ static const int16_t FORMATION[MIROSOT_GS_COUNT][4][2] = {
     {{0, 0}, {-100, 300}, {-100, -300}, {-300, 0}},              /* penalty_us */
     {{100, 300}, {100, -300}, {300, 300}, {300, -300}},          /* penalty_them */
     {{0, 0}, {-300, 300}, {-300, -300}, {-600, 0}},              /* free_kick_us */
-    {{0, 0}, {0, 0}, {0, 0}, {-700, 0}},                         /* free_kick_them */
+    {{0, 0}, {0, 0}, {0, 0}, {-250, 350}},                       /* free_kick_them */
     {{0, 0}, {-500, 300}, {-500, -300}, {-800, 0}},              /* free_ball_us */
     {{0, 0}, {-500, 300}, {-500, -300}, {-800, 0}},              /* free_ball_them */
     {{-400, 300}, {-400, -300}, {0, 300}, {0, -300}},            /* goal_kick_us */
@@ -32,17 +32,19 @@ static void place(mirosot_target_t *t, q16_t x, q16_t y, q16_t heading, q16_t sp
     t->heading = heading;
     t->use_heading = 1;
     t->speed = speed;
+    t->avoid = 1;
 }
 
-void mirosot_setplay_target(const mirosot_world_t *w, int32_t gs, int32_t robot,
-                            mirosot_target_t *t)
+static void placement(const mirosot_world_t *w, int32_t gs, int32_t robot, mirosot_target_t *t)
 {
     const q16_t *v = w->sp->v;
     q16_t speed = v[MIROSOT_SKILL_SETPLAY_SPEED], gap = v[MIROSOT_SKILL_SETPLAY_KICK_GAP];
     q16_t bx = w->ball->x, by = w->ball->y, keeper_x = q16_add(-MIROSOT_HALF_LENGTH, MM(40));
     if (gs < MIROSOT_GS_KICKOFF_US || gs >= MIROSOT_GS_COUNT) gs = MIROSOT_GS_KICKOFF_THEM;
     if (robot == 0) {
-        if (gs == MIROSOT_GS_GOAL_KICK_US) place(t, q16_sub(bx, gap), by, 0, speed);
+        if (gs == MIROSOT_GS_GOAL_KICK_US) /* beside the ball, inside the goal area */
+            place(t, q16_add(-MIROSOT_HALF_LENGTH, MM(60)),
+                  q16_add(by, w->frame->ours[0].y < by ? MM(-120) : MM(120)), 0, speed);
         else place(t, keeper_x, 0, Q16_HALF_PI, speed);
         return;
     }
@@ -62,7 +64,7 @@ void mirosot_setplay_target(const mirosot_world_t *w, int32_t gs, int32_t robot,
         }
         case MIROSOT_GS_FREE_BALL_US:
         case MIROSOT_GS_FREE_BALL_THEM:
-            place(t, q16_sub(bx, MIROSOT_FREE_BALL_DISTANCE), by, 0, speed);
+            place(t, q16_sub(bx, q16_add(MIROSOT_FREE_BALL_DISTANCE, MM(30))), by, 0, speed);
             return;
         default: break;
         }
@@ -80,6 +82,53 @@ void mirosot_setplay_target(const mirosot_world_t *w, int32_t gs, int32_t robot,
     place(t, MM(FORMATION[gs][robot - 1][0]), MM(FORMATION[gs][robot - 1][1]), 0, speed);
 }
 
+/* Where the other team kicks, or at a free ball, a placement nearer the ball
+ * than the rule's 250 mm (plus a margin for arriving) moves out along the
+ * line from the ball. */
+static void keep_off_ball(const mirosot_world_t *w, int32_t gs, mirosot_target_t *t)
+{
+    q16_t keep = q16_add(MIROSOT_FREE_BALL_DISTANCE, MM(40)), ux, uy, d;
+    if (gs != MIROSOT_GS_FREE_KICK_THEM && gs != MIROSOT_GS_FREE_BALL_US
+        && gs != MIROSOT_GS_FREE_BALL_THEM) return;
+    d = geom_unit(q16_sub(t->x, w->ball->x), q16_sub(t->y, w->ball->y), &ux, &uy);
+    if (d >= keep) return;
+    if (d == 0) { ux = q16_neg(Q16_ONE); uy = 0; } /* on the ball: toward our goal */
+    place(t, q16_add(w->ball->x, q16_mul(keep, ux)), q16_add(w->ball->y, q16_mul(keep, uy)),
+          t->heading, t->speed);
+}
+
+void mirosot_setplay_target(const mirosot_world_t *w, int32_t gs, int32_t robot,
+                            mirosot_target_t *t)
+{
+    if (gs < MIROSOT_GS_KICKOFF_US || gs >= MIROSOT_GS_COUNT) gs = MIROSOT_GS_KICKOFF_THEM;
+    placement(w, gs, robot, t);
+    keep_off_ball(w, gs, t);
+}
+
+/* While placing, the ball is an obstacle: a ball on the straight way to the
+ * target (before it, within `clearance` of the way) is passed on the far side
+ * by a waypoint two clearances beside it and one past it (as in motion_avoid,
+ * but wider: the straight way to the waypoint must not graze the ball). */
+static void steer_round_ball(const mirosot_world_t *w, int32_t robot, q16_t clearance,
+                             mirosot_target_t *t)
+{
+    const mirosot_robot_t *me = &w->frame->ours[robot];
+    q16_t ux, uy, rho = geom_unit(q16_sub(t->x, me->x), q16_sub(t->y, me->y), &ux, &uy);
+    q16_t rx = q16_sub(w->ball->x, me->x), ry = q16_sub(w->ball->y, me->y), proj, lat, side;
+    q16_t xlim = q16_sub(MIROSOT_HALF_LENGTH, MIROSOT_ROBOT_HALF);
+    q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF);
+    if (rho <= clearance) return;
+    proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy));
+    lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux));
+    if (proj <= 0 || proj >= rho || q16_abs(lat) >= clearance) return;
+    side = lat >= 0 ? q16_neg(2 * clearance) : 2 * clearance;
+    t->x = q16_clamp(q16_add(q16_add(w->ball->x, q16_mul(side, uy)), q16_mul(clearance, ux)),
+                     q16_neg(xlim), xlim);
+    t->y = q16_clamp(q16_add(q16_sub(w->ball->y, q16_mul(side, ux)), q16_mul(clearance, uy)),
+                     q16_neg(ylim), ylim);
+    t->use_heading = 0;
+}
+
 void mirosot_setplay_wheels(const mirosot_world_t *w, int32_t gs, int32_t robot, q16_t wheels[2])
 {
     mirosot_target_t t;
@@ -87,5 +136,8 @@ void mirosot_setplay_wheels(const mirosot_world_t *w, int32_t gs, int32_t robot,
     wheels[1] = 0;
     if (robot < 0 || robot >= MIROSOT_ROBOTS || !w->frame->ours[robot].seen) return;
     mirosot_setplay_target(w, gs, robot, &t);
+    steer_round_ball(w, robot, w->sp->v[MIROSOT_SKILL_AVOID_CLEARANCE], &t);
+    if (t.avoid) /* the keeper too: it crosses the field at our goal kick */
+        mirosot_motion_avoid(w->frame, robot, w->sp->v[MIROSOT_SKILL_AVOID_CLEARANCE], &t);
     mirosot_motion_drive(&w->sp->motion, &w->frame->ours[robot], &t, wheels);
 }

@@ -10,7 +10,7 @@ static const q16_t SKILL_DEFAULTS[48] = {
     MM(100), MM(4), MM(10), MM(33), MM(15), MM(6), MM(90), MM(25), MM(1200), MM(2000),
     MM(60), MM(900), MM(250), MM(250), MM(100), MM(1500), MM(1500), MM(2), MM(2000), MM(400),
     22938 /* 0.35 */, MM(1500), MM(150), MM(300), MM(360), MM(1500), MM(170), MM(1500),
-    MM(800), MM(60),
+    MM(1300), MM(60), MM(250), MM(400), MM(40), MM(20), MM(30), MM(800), MM(110), MM(300),
 };
 
 void mirosot_skill_params_resolve(const q16_t slots[48], q16_t wheel_limit,
@@ -36,6 +36,7 @@ static void set_target(mirosot_target_t *t, q16_t x, q16_t y, q16_t speed)
     t->heading = 0;
     t->use_heading = 0;
     t->speed = speed;
+    t->avoid = 1;
 }
 
 /* p + k * u, saturating */
@@ -53,8 +54,11 @@ void mirosot_kick_target(const mirosot_world_t *w, const mirosot_robot_t *me, q1
     proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy));
     lateral = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux)); /* along n = (uy, -ux) */
     if (proj < 0 && q16_abs(lateral) <= v[MIROSOT_SKILL_KICK_ALIGN]) {
-        /* lined up behind the ball: drive through it */
-        set_target(t, along(bx, behind, ux), along(by, behind, uy), kick_speed);
+        /* lined up behind the ball: drive through it; the push target stays
+         * kick_through ahead of the ball so the controller does not slow down */
+        q16_t through = v[MIROSOT_SKILL_KICK_THROUGH];
+        set_target(t, along(bx, through, ux), along(by, through, uy), kick_speed);
+        t->avoid = 0; /* pushing the ball: go through whatever contests it */
     } else if (proj < 0) {
         set_target(t, along(bx, q16_neg(behind), ux), along(by, q16_neg(behind), uy),
                    v[MIROSOT_SKILL_APPROACH_SPEED]);
@@ -142,18 +146,23 @@ static void pass(const mirosot_world_t *w, int32_t player, const mirosot_robot_t
 
 static void intercept(const mirosot_world_t *w, const mirosot_robot_t *me, mirosot_target_t *t)
 {
-    /* first point of the predicted path (constant velocity, 20 steps over the
-     * horizon) that the robot reaches in time at the intercept speed */
+    /* first point of the predicted path (rolling friction ball_decel, 20 steps
+     * over the horizon) that the robot reaches in time at the intercept speed */
     const q16_t *v = w->sp->v;
     q16_t xlim = q16_sub(MIROSOT_HALF_LENGTH, MIROSOT_ROBOT_HALF);
     q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF);
     q16_t speed = v[MIROSOT_SKILL_INTERCEPT_SPEED], step = v[MIROSOT_SKILL_INTERCEPT_HORIZON] / 20;
+    q16_t decel = v[MIROSOT_SKILL_BALL_DECEL], ux, uy;
+    q16_t s = geom_unit(w->ball->vx, w->ball->vy, &ux, &uy);
+    q16_t t_stop = decel > 0 ? q16_div(s, decel) : Q16_MAX;
     q16_t px = w->ball->x, py = w->ball->y;
     int32_t k;
     for (k = 0; k <= 20; k++) {
-        q16_t tk = q16_mul(q16_from_int(k), step);
-        px = q16_clamp(along(w->ball->x, tk, w->ball->vx), q16_neg(xlim), xlim);
-        py = q16_clamp(along(w->ball->y, tk, w->ball->vy), q16_neg(ylim), ylim);
+        q16_t tk = q16_mul(q16_from_int(k), step), te = tk < t_stop ? tk : t_stop;
+        /* distance rolled by te: s te - a te^2 / 2 */
+        q16_t d = q16_sub(q16_mul(s, te), q16_mul(decel, q16_mul(te, te)) / 2);
+        px = q16_clamp(along(w->ball->x, d, ux), q16_neg(xlim), xlim);
+        py = q16_clamp(along(w->ball->y, d, uy), q16_neg(ylim), ylim);
         if (geom_dist(me->x, me->y, px, py) <= q16_mul(speed, tk)) break;
     }
     set_target(t, px, py, speed);
@@ -225,6 +234,17 @@ void mirosot_skill_target(const mirosot_world_t *w, int32_t player, int32_t acti
     }
 }
 
+/* A field player never enters our goal area (the keeper's: a second defender
+ * there is a penalty kick): a target inside it, enlarged by half a robot and a
+ * margin, moves out onto its front edge. */
+static void keep_out_of_goal_area(mirosot_target_t *t)
+{
+    q16_t edge = q16_add(q16_add(-MIROSOT_HALF_LENGTH, MIROSOT_GOAL_AREA_DEPTH),
+                         q16_add(MIROSOT_ROBOT_HALF, MM(15)));
+    q16_t half = q16_add(MIROSOT_GOAL_AREA_HALF_WIDTH, q16_add(MIROSOT_ROBOT_HALF, MM(15)));
+    if (t->x < edge && q16_abs(t->y) < half) t->x = edge;
+}
+
 void mirosot_skill_wheels(const mirosot_world_t *w, int32_t player, int32_t action,
                           q16_t wheels[2])
 {
@@ -233,5 +253,8 @@ void mirosot_skill_wheels(const mirosot_world_t *w, int32_t player, int32_t acti
     wheels[1] = 0;
     if (player < 1 || player >= MIROSOT_ROBOTS || !w->frame->ours[player].seen) return;
     mirosot_skill_target(w, player, action, &t);
+    keep_out_of_goal_area(&t);
+    if (t.avoid)
+        mirosot_motion_avoid(w->frame, player, w->sp->v[MIROSOT_SKILL_AVOID_CLEARANCE], &t);
     mirosot_motion_drive(&w->sp->motion, &w->frame->ours[player], &t, wheels);
 }

@@ -61,9 +61,17 @@ enum {
     MIROSOT_SKILL_KEEPER_SPEED = 25,      /* mm/s; default 1500 */
     MIROSOT_SKILL_KEEPER_Y_LIMIT = 26,    /* mm, largest |y| the keeper covers; default 170 */
     MIROSOT_SKILL_KEEPER_CLEAR_SPEED = 27, /* mm/s; default 1500 */
-    MIROSOT_SKILL_SETPLAY_SPEED = 28,     /* mm/s; default 800 */
+    MIROSOT_SKILL_SETPLAY_SPEED = 28,     /* mm/s; default 1300 */
     MIROSOT_SKILL_SETPLAY_KICK_GAP = 29,  /* mm behind the ball of a set-play kicker; default 60 */
-    MIROSOT_SKILL_USED = 30               /* slots 30..47 are reserved (issue 4) */
+    MIROSOT_SKILL_KICK_THROUGH = 30,      /* mm beyond the ball of the push target; default 250 */
+    MIROSOT_SKILL_BALL_DECEL = 31,        /* mm/s^2, rolling friction assumed by intercept; default 400 */
+    MIROSOT_SKILL_STUCK_FRAMES = 32,      /* frames pushing without moving before recovery; default 40 */
+    MIROSOT_SKILL_STUCK_MOVE = 33,        /* mm a robot must move to count as moving; default 20 */
+    MIROSOT_SKILL_RECOVER_FRAMES = 34,    /* frames of the recovery manoeuvre; default 30 */
+    MIROSOT_SKILL_RECOVER_SPEED = 35,     /* mm/s of the recovery manoeuvre; default 800 */
+    MIROSOT_SKILL_AVOID_CLEARANCE = 36,   /* mm kept from other robots on the way; default 110 */
+    MIROSOT_SKILL_KEEPER_HOLD_FRAMES = 37, /* frames the keeper may stay at a ball in its area; default 300 */
+    MIROSOT_SKILL_USED = 38               /* slots 38..47 are reserved */
 };
 
 typedef struct {

@@ -4,6 +4,8 @@
 
 #include "crc32.h"
 
+#include <string.h>
+
 #define OFF_MF 32u
 #define MF_RECORD 12u /* a, b, c: three int32 */
 #define OFF_PARAMS (OFF_MF + 18u * MF_RECORD)
@@ -242,4 +244,26 @@ q16_t mirosot_tables_sample(const mirosot_tables_t *t, int32_t cls, int32_t idx,
     }
     const uint32_t index = (uint32_t)idx * (uint32_t)MIROSOT_PNN_DIM + (uint32_t)comp;
     return mirosot_rd_i32le(t->bytes + t->pnn_offset[cls] + 4u * index);
+}
+
+void mirosot_tables_sample_row(const mirosot_tables_t *t, int32_t cls, int32_t idx, q16_t *row)
+{
+    if (t->bytes == NULL || cls < 0 || cls >= MIROSOT_N_ACTIONS || idx < 0 ||
+        (uint32_t)idx >= t->pnn_n[cls]) {
+        for (int i = 0; i < MIROSOT_PNN_DIM; i++) {
+            row[i] = 0;
+        }
+        return;
+    }
+    const uint8_t *p = t->bytes + t->pnn_offset[cls] + 4u * (uint32_t)idx * (uint32_t)MIROSOT_PNN_DIM;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    memcpy(row, p, 4u * (size_t)MIROSOT_PNN_DIM); /* the stored bytes are the values: no cast */
+#else
+    for (int i = 0; i < MIROSOT_PNN_DIM; i++, p += 4) {
+        /* little-endian assembly on the contiguous row; the sign as mirosot_rd_i32le */
+        const uint32_t u = (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
+                           ((uint32_t)p[3] << 24);
+        row[i] = u <= (uint32_t)INT32_MAX ? (int32_t)u : (int32_t)(u - 2147483648u) - INT32_MAX - 1;
+    }
+#endif
 }

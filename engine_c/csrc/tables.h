@@ -122,6 +122,9 @@ int32_t mirosot_tables_has_q(const mirosot_tables_t *t);
 q16_t mirosot_tables_q(const mirosot_tables_t *t, int32_t rule, int32_t joint);
 /* Component comp of stored sample idx of class cls (0-based: action cls + 1). */
 q16_t mirosot_tables_sample(const mirosot_tables_t *t, int32_t cls, int32_t idx, int32_t comp);
+/* All MIROSOT_PNN_DIM components of one stored sample into row[24], checked once
+ * (the PNN's hot loop); an out-of-range sample reads as zeros. */
+void mirosot_tables_sample_row(const mirosot_tables_t *t, int32_t cls, int32_t idx, q16_t *row);
 /* cdef-end */
 
 #endif

@@ -20,7 +20,7 @@ from engine_c.golden.frame import (
     mirosot_frame_sanitize,
 )
 from engine_c.golden.keeper import mirosot_keeper_wheels
-from engine_c.golden.motion import mirosot_motion_limit
+from engine_c.golden.motion import Stuck, mirosot_motion_limit, mirosot_stuck_apply
 from engine_c.golden.pnn import pnn_joint_state, pnn_posteriors
 from engine_c.golden.policy import mirosot_policy_decide
 from engine_c.golden.roles import (
@@ -32,6 +32,10 @@ from engine_c.golden.roles import (
 from engine_c.golden.setplay import mirosot_setplay_wheels
 from engine_c.golden.skills import (
     POSTURE_W,
+    RECOVER_FRAMES,
+    RECOVER_SPEED,
+    STUCK_FRAMES,
+    STUCK_MOVE,
     SkillParams,
     World,
     mirosot_skill_params_resolve,
@@ -62,6 +66,7 @@ class Engine:
     features: list[Features] = field(default_factory=lambda: [Features() for _ in range(4)])
     posteriors: list[list[int]] = field(default_factory=lambda: [[0] * 6 for _ in range(4)])
     prev_wheel: list[list[int]] = field(default_factory=lambda: [[0, 0] for _ in range(ROBOTS)])
+    stuck: list[Stuck] = field(default_factory=lambda: [Stuck() for _ in range(ROBOTS)])
 
 
 def mirosot_feature_params_from_tables(t: TablesView) -> FeatureParams:
@@ -91,6 +96,7 @@ def mirosot_engine_reset(e: Engine) -> None:
     e.last_state = GS_STOP
     e.actions = [0] * ROBOTS
     e.prev_wheel = [[0, 0] for _ in range(ROBOTS)]
+    e.stuck = [Stuck() for _ in range(ROBOTS)]
     e.features = [Features() for _ in range(FIELD_PLAYERS)]
     e.posteriors = [[0] * 6 for _ in range(FIELD_PLAYERS)]
 
@@ -139,6 +145,12 @@ def mirosot_engine_step(e: Engine, frame: Frame) -> list[list[int]]:
         wheels += [mirosot_skill_wheels(w, i, e.actions[i]) for i in range(1, ROBOTS)]
     else:
         wheels = [mirosot_setplay_wheels(w, gs, i) for i in range(ROBOTS)]
+    v = e.sp.v
+    wheels = [list(row) for row in wheels]
+    for i in range(ROBOTS):  # stuck detector: may override with a recovery
+        mirosot_stuck_apply(e.stuck[i], f.ours[i], e.prev_wheel[i],
+                            q16_round_to_int(v[STUCK_FRAMES]), v[STUCK_MOVE],
+                            q16_round_to_int(v[RECOVER_FRAMES]), v[RECOVER_SPEED], wheels[i])
     out = []
     for i in range(ROBOTS):
         row = []

@@ -60,6 +60,7 @@ def mirosot_keeper_target(w: World) -> Target:
         heading=Q16_HALF_PI,
         use_heading=1,
         speed=v[KEEPER_SPEED],
+        avoid=0,
     )
 
 

@@ -60,7 +60,14 @@ def argmax6(q: list[int]) -> int:
     return best + 1
 
 
-def mirosot_policy_decide(t: TablesView, s: list[int], posteriors: list[int]) -> int:
+def action_of_numerator(num: int, total: int) -> int:
+    """Eq 15 from raw strengths (as fis_defuzzify) then Eq 26."""
+    return fis_nearest_action((num * Q16_ONE + total // 2) // total)  # non-negative: // is C's /
+
+
+def mirosot_policy_decide(t: TablesView, s: list[int], posteriors: list[int],
+                          stats: dict[str, int] | None = None) -> int:
+    """The player's action; `stats` (optional) receives n_fired and n_evaluated."""
     qmax = t.params[PARAM_SELECTION_MODE] != 0
     fis = fis_fire(t, s, t.params[PARAM_RULE_PRUNE])
     weights = mirosot_policy_weights(posteriors, t.n_joint_teammates)
@@ -68,12 +75,35 @@ def mirosot_policy_decide(t: TablesView, s: list[int], posteriors: list[int]) ->
         return fis_nearest_action(fis_defuzzify(fis, t.consequents))
     chosen = bytearray(t.consequents)
     q_rule_action = [0] * (N_RULES * N_ACTIONS)
-    for j in range(N_RULES):
-        if fis.alpha[j] == 0:
-            continue
+    fired = [j for j in range(N_RULES) if fis.alpha[j] != 0]
+    evaluated = 0
+
+    def marginalise(j: int) -> None:
+        nonlocal evaluated
         q = mirosot_policy_rule_q(t, j, weights)
         q_rule_action[j * N_ACTIONS : (j + 1) * N_ACTIONS] = q
         chosen[j] = argmax6(q)
-    if qmax:
-        return fis_qmax_action(fis, q_rule_action)[0]
-    return fis_nearest_action(fis_defuzzify(fis, bytes(chosen)))  # Eq 15, Eq 26
+        evaluated += 1
+
+    def report(action: int) -> int:
+        if stats is not None:
+            stats.update(n_fired=len(fired), n_evaluated=evaluated)
+        return action
+
+    if qmax or fis.sum <= 0:
+        for j in fired:
+            marginalise(j)
+        if qmax:
+            return report(fis_qmax_action(fis, q_rule_action)[0])
+        return report(fis_nearest_action(fis_defuzzify(fis, bytes(chosen))))  # Eq 15, Eq 26
+    rest = sum(fis.alpha[j] for j in fired)
+    known = 0
+    for j in sorted(fired, key=lambda r: (-fis.alpha[r], r)):  # strongest first
+        # exact early exit: the rules left move the numerator within [known + R, known + 6R]
+        lo = action_of_numerator(known + rest, fis.sum)
+        if lo == action_of_numerator(known + N_ACTIONS * rest, fis.sum):
+            return report(lo)
+        marginalise(j)
+        known += fis.alpha[j] * chosen[j]
+        rest -= fis.alpha[j]
+    return report(action_of_numerator(known, fis.sum))  # Eq 15, Eq 26

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from engine_c.golden.fixed import (
     Q16_HALF_PI,
+    Q16_ONE,
+    q16_abs,
     q16_add,
     q16_atan2,
     q16_clamp,
@@ -31,8 +33,8 @@ from engine_c.golden.geom import (
     ROBOT_HALF,
     geom_unit,
 )
-from engine_c.golden.motion import Target, mirosot_motion_drive
-from engine_c.golden.skills import SETPLAY_KICK_GAP, SETPLAY_SPEED, World
+from engine_c.golden.motion import Target, mirosot_motion_avoid, mirosot_motion_drive
+from engine_c.golden.skills import AVOID_CLEARANCE, SETPLAY_KICK_GAP, SETPLAY_SPEED, World
 
 FORMATION = [
     [(0, 0), (0, 0), (0, 0), (0, 0)],
@@ -42,7 +44,7 @@ FORMATION = [
     [(0, 0), (-100, 300), (-100, -300), (-300, 0)],
     [(100, 300), (100, -300), (300, 300), (300, -300)],
     [(0, 0), (-300, 300), (-300, -300), (-600, 0)],
-    [(0, 0), (0, 0), (0, 0), (-700, 0)],
+    [(0, 0), (0, 0), (0, 0), (-250, 350)],
     [(0, 0), (-500, 300), (-500, -300), (-800, 0)],
     [(0, 0), (-500, 300), (-500, -300), (-800, 0)],
     [(-400, 300), (-400, -300), (0, 300), (0, -300)],
@@ -63,10 +65,11 @@ def place(x: int, y: int, heading: int, speed: int) -> Target:
         heading=heading,
         use_heading=1,
         speed=speed,
+        avoid=1,
     )
 
 
-def mirosot_setplay_target(w: World, gs: int, robot: int) -> Target:
+def placement(w: World, gs: int, robot: int) -> Target:
     v = w.sp.v
     speed, gap = v[SETPLAY_SPEED], v[SETPLAY_KICK_GAP]
     bx, by = w.ball.x, w.ball.y
@@ -75,7 +78,9 @@ def mirosot_setplay_target(w: World, gs: int, robot: int) -> Target:
         gs = GS_KICKOFF_THEM
     if robot == 0:
         if gs == GS_GOAL_KICK_US:
-            return place(q16_sub(bx, gap), by, 0, speed)
+            return place(q16_add(-HALF_LENGTH, mm(60)),
+                         q16_add(by, mm(-120) if w.frame.ours[0].y < by else mm(120)), 0,
+                         speed)
         return place(keeper_x, 0, Q16_HALF_PI, speed)
     if robot == 1:
         if gs == GS_KICKOFF_US:
@@ -89,7 +94,7 @@ def mirosot_setplay_target(w: World, gs: int, robot: int) -> Target:
                 q16_atan2(uy, ux), speed,
             )
         if gs in (GS_FREE_BALL_US, GS_FREE_BALL_THEM):
-            return place(q16_sub(bx, FREE_BALL_DISTANCE), by, 0, speed)
+            return place(q16_sub(bx, q16_add(FREE_BALL_DISTANCE, mm(30))), by, 0, speed)
     if gs == GS_FREE_KICK_THEM and robot <= 3:
         off = mm(120) if robot == 2 else mm(-120) if robot == 3 else 0
         _, ux, uy = geom_unit(q16_sub(-HALF_LENGTH, bx), q16_neg(by))
@@ -103,8 +108,50 @@ def mirosot_setplay_target(w: World, gs: int, robot: int) -> Target:
     return place(mm(fx), mm(fy), 0, speed)
 
 
+def keep_off_ball(w: World, gs: int, t: Target) -> Target:
+    keep = q16_add(FREE_BALL_DISTANCE, mm(40))
+    if gs not in (GS_FREE_KICK_THEM, GS_FREE_BALL_US, GS_FREE_BALL_THEM):
+        return t
+    d, ux, uy = geom_unit(q16_sub(t.x, w.ball.x), q16_sub(t.y, w.ball.y))
+    if d >= keep:
+        return t
+    if d == 0:
+        ux, uy = q16_neg(Q16_ONE), 0
+    return place(q16_add(w.ball.x, q16_mul(keep, ux)), q16_add(w.ball.y, q16_mul(keep, uy)),
+                 t.heading, t.speed)
+
+
+def mirosot_setplay_target(w: World, gs: int, robot: int) -> Target:
+    if gs < GS_KICKOFF_US or gs >= GS_COUNT:
+        gs = GS_KICKOFF_THEM
+    return keep_off_ball(w, gs, placement(w, gs, robot))
+
+
+def steer_round_ball(w: World, robot: int, clearance: int, t: Target) -> None:
+    me = w.frame.ours[robot]
+    rho, ux, uy = geom_unit(q16_sub(t.x, me.x), q16_sub(t.y, me.y))
+    rx, ry = q16_sub(w.ball.x, me.x), q16_sub(w.ball.y, me.y)
+    xlim = q16_sub(HALF_LENGTH, ROBOT_HALF)
+    ylim = q16_sub(HALF_WIDTH, ROBOT_HALF)
+    if rho <= clearance:
+        return
+    proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy))
+    lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux))
+    if proj <= 0 or proj >= rho or q16_abs(lat) >= clearance:
+        return
+    side = q16_neg(2 * clearance) if lat >= 0 else 2 * clearance
+    t.x = q16_clamp(q16_add(q16_add(w.ball.x, q16_mul(side, uy)), q16_mul(clearance, ux)),
+                    q16_neg(xlim), xlim)
+    t.y = q16_clamp(q16_add(q16_sub(w.ball.y, q16_mul(side, ux)), q16_mul(clearance, uy)),
+                    q16_neg(ylim), ylim)
+    t.use_heading = 0
+
+
 def mirosot_setplay_wheels(w: World, gs: int, robot: int) -> tuple[int, int]:
     if robot < 0 or robot >= ROBOTS or not w.frame.ours[robot].seen:
         return 0, 0
     target = mirosot_setplay_target(w, gs, robot)
+    steer_round_ball(w, robot, w.sp.v[AVOID_CLEARANCE], target)
+    if target.avoid:
+        mirosot_motion_avoid(w.frame, robot, w.sp.v[AVOID_CLEARANCE], target)
     return mirosot_motion_drive(w.sp.motion, w.frame.ours[robot], target)

@@ -14,6 +14,7 @@ from engine_c.golden.fixed import (
     q16_atan2,
     q16_clamp,
     q16_cos,
+    q16_div,
     q16_from_int,
     q16_mul,
     q16_neg,
@@ -22,6 +23,8 @@ from engine_c.golden.fixed import (
 )
 from engine_c.golden.frame import ROBOTS, Frame, Robot
 from engine_c.golden.geom import (
+    GOAL_AREA_DEPTH,
+    GOAL_AREA_HALF_WIDTH,
     GOAL_HALF_WIDTH,
     HALF_LENGTH,
     HALF_WIDTH,
@@ -29,7 +32,12 @@ from engine_c.golden.geom import (
     geom_dist,
     geom_unit,
 )
-from engine_c.golden.motion import MotionParams, Target, mirosot_motion_drive
+from engine_c.golden.motion import (
+    MotionParams,
+    Target,
+    mirosot_motion_avoid,
+    mirosot_motion_drive,
+)
 
 ACTION_NONE, SHOOT, DRIBBLE, PASS, INTERCEPT, CLEAR, MARK = range(7)
 
@@ -40,9 +48,10 @@ ACTION_NONE, SHOOT, DRIBBLE, PASS, INTERCEPT, CLEAR, MARK = range(7)
     DRIBBLE_AVOID, DRIBBLE_AHEAD, PASS_LEAD, PASS_SPEED, INTERCEPT_SPEED, INTERCEPT_HORIZON,
     CLEAR_SPEED, CLEAR_REACH, MARK_FRACTION, MARK_SPEED, MARK_TAKEN, KEEPER_ARC_BACK,
     KEEPER_ARC_RADIUS, KEEPER_SPEED, KEEPER_Y_LIMIT, KEEPER_CLEAR_SPEED, SETPLAY_SPEED,
-    SETPLAY_KICK_GAP,
-) = range(30)  # fmt: skip
-SKILL_USED = 30
+    SETPLAY_KICK_GAP, KICK_THROUGH, BALL_DECEL, STUCK_FRAMES, STUCK_MOVE, RECOVER_FRAMES,
+    RECOVER_SPEED, AVOID_CLEARANCE, KEEPER_HOLD_FRAMES,
+) = range(38)  # fmt: skip
+SKILL_USED = 38
 
 SLOT_NAMES = (
     "posture_w", "motion_k_rho", "motion_k_alpha", "motion_half_base", "motion_arrive",
@@ -51,13 +60,15 @@ SLOT_NAMES = (
     "pass_speed", "intercept_speed", "intercept_horizon", "clear_speed", "clear_reach",
     "mark_fraction", "mark_speed", "mark_taken", "keeper_arc_back", "keeper_arc_radius",
     "keeper_speed", "keeper_y_limit", "keeper_clear_speed", "setplay_speed", "setplay_kick_gap",
+    "kick_through", "ball_decel", "stuck_frames", "stuck_move", "recover_frames",
+    "recover_speed", "avoid_clearance", "keeper_hold_frames",
 )  # fmt: skip
 
 _DEFAULT_VALUES = (
     100, 4, 10, 33, 15, 6, 90, 25, 1200, 2000, 60, 900, 250, 250, 100, 1500, 1500, 2, 2000, 400,
-    None, 1500, 150, 300, 360, 1500, 170, 1500, 800, 60,
+    None, 1500, 150, 300, 360, 1500, 170, 1500, 1300, 60, 250, 400, 40, 20, 30, 800, 110, 300,
 )  # fmt: skip
-SKILL_DEFAULTS = [22938 if v is None else v * 65536 for v in _DEFAULT_VALUES] + [0] * 18
+SKILL_DEFAULTS = [22938 if v is None else v * 65536 for v in _DEFAULT_VALUES] + [0] * 10
 
 
 @dataclass
@@ -91,7 +102,7 @@ def mirosot_skill_params_resolve(slots: list[int], wheel_limit: int) -> SkillPar
 
 
 def set_target(x: int, y: int, speed: int) -> Target:
-    return Target(x=x, y=y, heading=0, use_heading=0, speed=speed)
+    return Target(x=x, y=y, heading=0, use_heading=0, speed=speed, avoid=1)
 
 
 def along(p: int, k: int, u: int) -> int:
@@ -107,7 +118,10 @@ def mirosot_kick_target(w: World, me: Robot, ax: int, ay: int, kick_speed: int) 
     proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy))
     lateral = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux))
     if proj < 0 and q16_abs(lateral) <= v[KICK_ALIGN]:
-        return set_target(along(bx, behind, ux), along(by, behind, uy), kick_speed)
+        through = v[KICK_THROUGH]
+        t = set_target(along(bx, through, ux), along(by, through, uy), kick_speed)
+        t.avoid = 0  # pushing the ball: go through whatever contests it
+        return t
     if proj < 0:
         t = set_target(
             along(bx, q16_neg(behind), ux), along(by, q16_neg(behind), uy), v[APPROACH_SPEED]
@@ -176,11 +190,17 @@ def intercept(w: World, me: Robot) -> Target:
     ylim = q16_sub(HALF_WIDTH, ROBOT_HALF)
     speed = v[INTERCEPT_SPEED]
     step = c_div(v[INTERCEPT_HORIZON], 20)  # C / truncates toward zero
+    decel = v[BALL_DECEL]
+    s, ux, uy = geom_unit(w.ball.vx, w.ball.vy)
+    t_stop = q16_div(s, decel) if decel > 0 else INT32_MAX
     px, py = w.ball.x, w.ball.y
     for k in range(21):
         tk = q16_mul(q16_from_int(k), step)
-        px = q16_clamp(along(w.ball.x, tk, w.ball.vx), q16_neg(xlim), xlim)
-        py = q16_clamp(along(w.ball.y, tk, w.ball.vy), q16_neg(ylim), ylim)
+        te = min(tk, t_stop)
+        # distance rolled by te: s te - a te^2 / 2 (C / truncates toward zero)
+        d = q16_sub(q16_mul(s, te), c_div(q16_mul(decel, q16_mul(te, te)), 2))
+        px = q16_clamp(along(w.ball.x, d, ux), q16_neg(xlim), xlim)
+        py = q16_clamp(along(w.ball.y, d, uy), q16_neg(ylim), ylim)
         if geom_dist(me.x, me.y, px, py) <= q16_mul(speed, tk):
             break
     return set_target(px, py, speed)
@@ -243,8 +263,19 @@ def mirosot_skill_target(w: World, player: int, action: int) -> Target:
     return set_target(me.x, me.y, 0)
 
 
+def keep_out_of_goal_area(t: Target) -> None:
+    margin = 15 * 65536
+    edge = q16_add(q16_add(-HALF_LENGTH, GOAL_AREA_DEPTH), q16_add(ROBOT_HALF, margin))
+    half = q16_add(GOAL_AREA_HALF_WIDTH, q16_add(ROBOT_HALF, margin))
+    if t.x < edge and q16_abs(t.y) < half:
+        t.x = edge
+
+
 def mirosot_skill_wheels(w: World, player: int, action: int) -> tuple[int, int]:
     if player < 1 or player >= ROBOTS or not w.frame.ours[player].seen:
         return 0, 0
     t = mirosot_skill_target(w, player, action)
+    keep_out_of_goal_area(t)
+    if t.avoid:
+        mirosot_motion_avoid(w.frame, player, w.sp.v[AVOID_CLEARANCE], t)
     return mirosot_motion_drive(w.sp.motion, w.frame.ours[player], t)

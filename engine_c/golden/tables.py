@@ -223,3 +223,12 @@ def mirosot_tables_sample(t: TablesView, cls: int, idx: int, comp: int) -> int:
     if not (0 <= comp < PNN_DIM):
         return 0
     return mirosot_rd_i32le(t.data, t.pnn_offset[cls] + 4 * (idx * PNN_DIM + comp))
+
+
+def mirosot_tables_sample_row(t: TablesView, cls: int, idx: int) -> list[int]:
+    """All PNN_DIM components of one stored sample; zeros when out of range."""
+    if not t.data or not (0 <= cls < N_ACTIONS) or not (0 <= idx < t.pnn_n[cls]):
+        return [0] * PNN_DIM
+    start = t.pnn_offset[cls] + 4 * idx * PNN_DIM
+    return [int.from_bytes(t.data[start + 4 * i : start + 4 * i + 4], "little", signed=True)
+            for i in range(PNN_DIM)]  # fmt: skip

@@ -1,0 +1,98 @@
+"""Skills, motion control and the stuck detector: wheel limits, C == golden, and recovery
+from a corner in the simulator."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import engine_c
+from engine_c.golden import batch as gbatch
+
+COORD = st.integers(-1050 * 65536, 1050 * 65536)
+ANGLE = st.integers(-205886, 205887)
+
+
+@st.composite
+def worlds(draw: st.DrawFn) -> tuple[np.ndarray, ...]:
+    """One in-field world (Q16): ball, ball velocity, ours, theirs, all seen or not."""
+    def robot() -> list[int]:
+        return [draw(st.integers(0, 1)), draw(COORD), draw(COORD) * 8 // 10, draw(ANGLE)]
+    ball = [draw(st.integers(0, 1)), draw(COORD), draw(COORD) * 8 // 10]
+    v = [draw(st.integers(-3000 * 65536, 3000 * 65536)) for _ in range(2)]
+    return (np.array([ball]), np.array([v]), np.array([[robot() for _ in range(5)]]),
+            np.array([[robot() for _ in range(5)]]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(worlds(), st.lists(st.integers(-3000, 3000), min_size=10, max_size=10))
+def test_every_skill_within_limits_and_bit_exact(world: tuple, prev: list[int]) -> None:
+    """Tried: each action 1..6 for all four field players at once, in play, with a random
+    previous command; C equals golden, every wheel within the limit and the per-frame
+    acceleration limit of the previous command."""
+    e = engine_c.Engine()
+    g = engine_c.golden.engine.mirosot_engine_init(
+        engine_c.golden.tables.mirosot_tables_load(engine_c.default_tables())[1])
+    ball, v, ours, theirs = (a.astype(np.int32) for a in world)
+    p = np.clip(np.array(prev, dtype=np.int32).reshape(1, 5, 2), -e.wheel_limit_mm_s,
+                e.wheel_limit_mm_s)
+    for action in range(1, 7):
+        acts = np.array([[0, action, action, action, action]], dtype=np.int32)
+        out = e.batch_skill_commands_q16(ball, v, ours, theirs, acts, None, p)
+        ref = gbatch.mirosot_batch_skill_commands(g, ball, v, ours, theirs, acts, None, p)
+        assert out.tolist() == ref
+        assert np.abs(out).max() <= e.wheel_limit_mm_s
+        accel = int(engine_c.tables.read_tables(engine_c.default_tables()).params[
+            "wheel_accel_limit"])
+        assert (np.abs(out.astype(np.int64) - p) <= accel).all()
+
+
+def _pinned_world():  # noqa: ANN202 - sim World
+    from sim.referee import Situation
+    from sim.world import World
+
+    w = World(batch=1, seed=0)
+    w.situation[:] = int(Situation.PLAY)
+    w.robots[0, 0] = [[-1040, 0, np.pi / 2], [1010, 790, np.pi / 4], [-600, -850, 0],
+                      [-300, -850, 0], [0, -850, 0]]
+    w.robots[0, 1] = [[1040, 0, np.pi / 2], [-600, 850, 0], [-300, 850, 0], [0, 850, 0],
+                      [300, 850, 0]]
+    w.ball_pos[0] = [1060, 845]  # in the corner, in front of robot 1
+    w.ball_vel[:] = 0.0
+    w.wheels[:] = 0.0
+    return w
+
+
+def test_stuck_recovery_frees_a_robot_pinned_in_a_corner() -> None:
+    """Tried: robot 1 facing into the top-right corner with the ball wedged there; the engine
+    plays on (its policy picks a ball skill that pushes into the corner). Within 240 frames
+    (4 s) the stuck detector backs it off: it gets more than 100 mm from where it was."""
+    w = _pinned_world()
+    e = engine_c.Engine()
+    start = w.robots[0, 0, 1, :2].copy()
+    moved = 0.0
+    for _ in range(240):
+        f = w.true_frame(0)
+        cmd = e.step(f.ball[0], f.ours[0], f.theirs[0], int(f.game_state[0]))
+        w.step(np.stack((cmd[None].astype(float), np.zeros((1, 5, 2))), axis=1))
+        moved = max(moved, float(np.hypot(*(w.robots[0, 0, 1, :2] - start))))
+    assert moved > 100.0
+
+
+def test_stuck_recovery_c_equals_golden() -> None:
+    """Tried: the same frozen frame (nothing moves) for 120 steps: the C engine and the golden
+    model give identical commands, and a recovery (reversal of robot 1's push) occurs."""
+    e, g = engine_c.Engine(), engine_c.GoldenEngine()
+    ours = np.array([[1, -1040, 0, 1.57], [1, 1010, 790, 0.785], [1, -600, -850, 0],
+                     [1, -300, -850, 0], [1, 0, -850, 0]], dtype=float)
+    theirs = np.array([[1, 1040, 0, 1.57], [1, -600, 850, 0], [1, -300, 850, 0],
+                       [1, 0, 850, 0], [1, 300, 850, 0]], dtype=float)
+    ball = (1.0, 1060.0, 845.0)
+    signs = set()
+    for _ in range(120):
+        a = e.step(ball, ours, theirs, "play")
+        b = g.step(ball, ours, theirs, "play")
+        assert a.tolist() == np.asarray(b).tolist()
+        signs.add(int(np.sign(a[1].sum())))
+    assert {1, -1} <= signs
