@@ -67,6 +67,10 @@ class SimConfig:
     """A keeper touching the ball in its own goal area this long is holding it, s."""
     placement_seconds: float = 3.0
     """Positioning phase of a referee situation: the ball is held at its mark this long, s."""
+    area_foul_grace_seconds: float = 1.0
+    """After play resumes, area fouls are not called for this long, s: the robots are
+    leaving the placements of the restart (without it, defenders running back to their
+    area at a penalty kick would be called for a new penalty before the first is taken)."""
     max_defenders_goal_area: int = 1
     """More defending robots than this touching their own goal area gives a penalty kick."""
     max_defenders_penalty_area: int = 3
@@ -103,6 +107,7 @@ class SimConfig:
         _require("stalemate_radius_mm", self.stalemate_radius_mm, low=0.0, low_open=True)
         _require("keeper_hold_seconds", self.keeper_hold_seconds, low=0.0, low_open=True)
         _require("placement_seconds", self.placement_seconds, low=0.0)
+        _require("area_foul_grace_seconds", self.area_foul_grace_seconds, low=0.0)
         _require_int("max_defenders_goal_area", self.max_defenders_goal_area, low=1, high=5)
         _require_int("max_defenders_penalty_area", self.max_defenders_penalty_area, low=1,
                      high=5)

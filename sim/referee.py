@@ -389,12 +389,14 @@ class Referee:
         self.stalemate_anchor = np.zeros((batch, 2))
         self.stalemate_time = np.zeros(batch)
         self.keeper_hold_time = np.zeros((batch, 2))
+        self.since_restart = np.zeros(batch)
         self.mark_y_sign = np.ones(batch)
 
     def reset(self) -> None:
         self.stalemate_anchor[:] = 0.0
         self.stalemate_time[:] = 0.0
         self.keeper_hold_time[:] = 0.0
+        self.since_restart[:] = 0.0
         self.mark_y_sign[:] = 1.0
 
     def goals(self, ball: np.ndarray, half: np.ndarray) -> np.ndarray:
@@ -449,9 +451,13 @@ class Referee:
             own_ga > cfg.max_defenders_goal_area, FOUL_DEFENDERS_GOAL_AREA,
             np.where(own_pa > cfg.max_defenders_penalty_area, FOUL_DEFENDERS_PENALTY_AREA,
                      np.where(held, FOUL_KEEPER_HOLDING, FOUL_NONE)))
+        # Area fouls wait out the grace after a restart; holding is timed on its own clock.
+        self.since_restart = np.where(playing, self.since_restart + dt, self.since_restart)
+        area_live = (playing & (self.since_restart >= cfg.area_foul_grace_seconds - 1e-9))[:, None]
+        reason = np.where(area_live | (reason == FOUL_KEEPER_HOLDING), reason, FOUL_NONE)
         penalty_against = playing[:, None] & (reason != FOUL_NONE)
         # Team t's attackers in the other goal area give the other team a goal kick.
-        goal_kick_against = playing[:, None] & (their_ga > cfg.max_attackers_goal_area)
+        goal_kick_against = area_live & (their_ga > cfg.max_attackers_goal_area)
         foul = np.full(b, FOUL_NONE, dtype=np.int64)
         sit = np.full(b, int(Situation.PLAY), dtype=np.int64)
         team_for = np.zeros(b, dtype=np.int64)
@@ -524,3 +530,4 @@ class Referee:
         self.stalemate_anchor[matches] = ball[matches]
         self.stalemate_time[matches] = 0.0
         self.keeper_hold_time[matches] = 0.0
+        self.since_restart[matches] = 0.0

@@ -13,6 +13,7 @@ from sim.referee import (
     FOUL_DEFENDERS_GOAL_AREA,
     FOUL_DEFENDERS_PENALTY_AREA,
     FOUL_KEEPER_HOLDING,
+    FOUL_NONE,
     Referee,
     Situation,
     default_placement,
@@ -183,7 +184,23 @@ def playing_world(config: SimConfig) -> World:
         for k in range(5):
             world.robots[0, team, k] = (-700.0 + 150.0 * (5 * team + k), 820.0, 0.0)
     world.ball_pos[0] = (0.0, -300.0)
+    world.referee.since_restart[:] = config.area_foul_grace_seconds  # play has been going on
     return world
+
+
+def test_area_fouls_wait_out_the_grace_after_a_restart() -> None:
+    cfg = SimConfig()
+    world = playing_world(cfg)
+    world.referee.since_restart[:] = 0.0  # play has just resumed
+    world.robots[0, 0, 0, :2] = (-HL + 50.0, 0.0)
+    world.robots[0, 0, 1, :2] = (-HL + 100.0, 150.0)  # two defenders in the goal area
+    grace_frames = round(cfg.area_foul_grace_seconds * cfg.fps)
+    for _ in range(grace_frames - 1):
+        info = world.step(np.zeros((1, 2, 5, 2)))
+        assert info.fouls[0] == FOUL_NONE and world.situation[0] == Situation.PLAY
+    for _ in range(2):
+        info = world.step(np.zeros((1, 2, 5, 2)))
+    assert world.situation[0] == Situation.PENALTY and world.situation_team[0] == 1
 
 
 def test_stalemate_gives_a_free_ball_in_the_quadrant() -> None:
