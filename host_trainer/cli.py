@@ -120,7 +120,16 @@ def _report(args: argparse.Namespace) -> int:
     except (ValueError, TableError, OSError) as err:
         print(f"mirosot report: {err}", file=sys.stderr)
         return 2
-    print(f"report written to {path}")
+    # End with what a newcomer wants to see: the Table 1 summary and where the report is.
+    import json
+
+    from rich.console import Console
+
+    from host_trainer.evaluate import table1
+
+    result = json.loads((path.parent / "eval.json").read_text())
+    Console().print(table1(result, title=f"Table 1 of {args.run} (C engine as on site)"))
+    print(f"report written to {path} (open {path.parent / 'report.html'} in a browser)")
     return 0
 
 
