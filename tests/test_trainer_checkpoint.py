@@ -19,7 +19,8 @@ from host_trainer.train import CHECKPOINT, run_training
 ROOT = Path(__file__).resolve().parents[1]
 TINY = dict(seed=5, matches=2, trials=4, trial_seconds=4.0, n_joint_teammates=1,
             eval_period=2, checkpoint_period=1, sharing_period=2, pnn_relabel_period=2,
-            pnn_add_threshold=-100.0, promote_min_trials=1, promote_win_rate=0.0)
+            pnn_add_threshold=-100.0, promote_min_trials=1, promote_win_rate=0.0,
+            workers=1)  # the single-process path; tests/test_trainer_parallel.py covers W > 1
 
 
 def test_roundtrip_and_rng_state(tmp_path: Path) -> None:

@@ -12,7 +12,8 @@ from host_trainer.config import TrainConfig
 from host_trainer.train import run_training
 
 TINY = dict(seed=2, matches=2, trials=2, trial_seconds=4.0, n_joint_teammates=1,
-            eval_period=1, pnn_add_threshold=-100.0)
+            eval_period=1, pnn_add_threshold=-100.0,
+            workers=1)  # the single-process path; tests/test_trainer_parallel.py covers W > 1
 
 
 def test_tiny_run_is_deterministic_and_learns(tmp_path: Path) -> None:
