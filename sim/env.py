@@ -5,11 +5,20 @@ this module, so the simulator works without it.
 
 - agents: `player_1` .. `player_4` (robots 1..4 of team 0); the keeper (robot 0)
   is driven by a scripted team (`keeper`, default tier3's keeper).
-- observation (float32, `OBS_DIM` = 47), from team 0's noisy vision frame in its
-  own field frame (own goal at -x): the agent's own row (seen, x, y, theta), the
-  ball (seen, x, y), then all five teammates' rows and all five opponents' rows
-  (seen, x, y, theta each). Unseen objects are all zeros. mm and radians.
-  (Later issues replace this with the engine's six state variables s1..s6.)
+- observation, chosen by `observation=`:
+  - `"features"` (default): `Box(0, 1, (6,))` float32, the agent's state
+    variables s1..s6 (Eq 20-25) as the C engine computes them
+    (`engine_c.Engine.batch_features`, the function the engine's step uses, with
+    the τ constants of `tables`, default the packaged tables) from team 0's noisy
+    vision frame and the true ball velocity in team 0's frame -- the same inputs
+    the trainer gives it (host_trainer/rollout.py), so a policy sees here what it
+    saw in training. Order: s1 ball position, s2 ball direction of motion,
+    s3 competition, s4 cooperation, s5 own position, s6 kick target. An agent that
+    vision did not see this frame gets all zeros (the engine's rule).
+  - `"poses"`: float32, `POSES_DIM` = 47, from team 0's noisy vision frame in its
+    own field frame (own goal at -x): the agent's own row (seen, x, y, theta), the
+    ball (seen, x, y), then all five teammates' rows and all five opponents' rows
+    (seen, x, y, theta each). Unseen objects are all zeros. mm and radians.
 - action: `Box(-v, v, (2,))`, the left and right wheel speeds in mm/s, v the
   config's wheel speed limit; values are clipped to the box, a missing agent
   or a non-finite value means zero.
@@ -21,6 +30,7 @@ this module, so the simulator works without it.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -39,7 +49,10 @@ from sim.opponents import make_team
 from sim.team import Team
 
 AGENTS = tuple(f"player_{i}" for i in range(1, 5))
-OBS_DIM = 4 + 3 + 5 * 4 + 5 * 4
+POSES_DIM = 4 + 3 + 5 * 4 + 5 * 4
+OBS_DIM = POSES_DIM  # the name the poses layout had before the features existed
+FEATURES_DIM = 6
+OBSERVATIONS = ("features", "poses")
 POSITION_BOUND_X = field.HALF_LENGTH + field.GOAL_DEPTH + 100.0
 POSITION_BOUND_Y = field.HALF_WIDTH + 100.0
 
@@ -68,6 +81,8 @@ class MiroSotParallelEnv(ParallelEnv):
         vision: Any = None,
         seed: int = 0,
         render_mode: str | None = None,
+        observation: str = "features",
+        tables: bytes | str | Path | None = None,
     ) -> None:
         from sim.config import SimConfig, VisionConfig
         from sim.drive import DriveLimits
@@ -76,6 +91,14 @@ class MiroSotParallelEnv(ParallelEnv):
             raise ValueError(f"seconds must be positive, got {seconds}")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if observation not in OBSERVATIONS:
+            raise ValueError(f"observation must be one of {OBSERVATIONS}, got {observation!r}")
+        self.observation = observation
+        self.engine: Any = None
+        if observation == "features":
+            from engine_c import Engine  # the C engine computes the features, as on site
+
+            self.engine = Engine(tables)
         self.config = config or SimConfig()
         self.vision_config = vision or VisionConfig()
         limits = DriveLimits.from_config(self.config)
@@ -88,8 +111,11 @@ class MiroSotParallelEnv(ParallelEnv):
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
         self._next_seed = int(seed)
-        low, high = observation_bounds()
-        self._obs_space = spaces.Box(low, high, dtype=np.float32)
+        if observation == "features":
+            self._obs_space = spaces.Box(0.0, 1.0, shape=(FEATURES_DIM,), dtype=np.float32)
+        else:
+            low, high = observation_bounds()
+            self._obs_space = spaces.Box(low, high, dtype=np.float32)
         v = float(self.config.wheel_speed_max_mm_s)
         self._act_space = spaces.Box(-v, v, shape=(2,), dtype=np.float32)
         self.world: Any = None
@@ -152,6 +178,22 @@ class MiroSotParallelEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _observations(self) -> dict[str, np.ndarray]:
+        if self.observation == "features":
+            return self._feature_observations()
+        return self._pose_observations()
+
+    def features(self) -> np.ndarray:
+        """(4, 6) float64 s1..s6 of players 1..4 on the current vision frame (Eq 20-25)."""
+        frame = self._frames[0]
+        # the true ball velocity in team 0's frame, as host_trainer/rollout.py gives it
+        ball_v = self.world.ball_vel * self.world.team_sign(0)[:, None]
+        return self.engine.batch_features(frame.ball, ball_v, frame.ours, frame.theirs)[0]
+
+    def _feature_observations(self) -> dict[str, np.ndarray]:
+        s = np.clip(self.features(), 0.0, 1.0).astype(np.float32)  # the engine keeps s in [0,1]
+        return {agent: s[i].copy() for i, agent in enumerate(AGENTS)}
+
+    def _pose_observations(self) -> dict[str, np.ndarray]:
         frame = self._frames[0]
         ball = np.asarray(frame.ball, dtype=np.float64)[0]
         ours = np.asarray(frame.ours, dtype=np.float64)[0].copy()

@@ -1,4 +1,5 @@
-"""The PettingZoo ParallelEnv wrapper: API conformance, layout, rewards, episode ends."""
+"""The PettingZoo ParallelEnv wrapper: API conformance of both observation kinds, their
+layouts (features = the C engine's s1..s6 on the same frame), rewards, episode ends."""
 
 from __future__ import annotations
 
@@ -11,22 +12,101 @@ from pettingzoo.test import parallel_api_test  # noqa: E402
 
 from sim import field  # noqa: E402
 from sim.config import SimConfig  # noqa: E402
-from sim.env import AGENTS, OBS_DIM, MiroSotParallelEnv, parallel_env  # noqa: E402
+from sim.env import (  # noqa: E402
+    AGENTS,
+    FEATURES_DIM,
+    POSES_DIM,
+    MiroSotParallelEnv,
+    parallel_env,
+)
 from sim.referee import Situation  # noqa: E402
 
 
-def test_passes_the_pettingzoo_parallel_api_test() -> None:
-    parallel_api_test(parallel_env(opponent="tier2", seconds=2.0), num_cycles=200)
+@pytest.mark.parametrize("observation", ["features", "poses"])
+def test_passes_the_pettingzoo_parallel_api_test(observation: str) -> None:
+    parallel_api_test(parallel_env(opponent="tier2", seconds=2.0, observation=observation),
+                      num_cycles=200)
 
 
-def test_spaces_and_observation_layout() -> None:
-    env = MiroSotParallelEnv(opponent="tier3", seconds=1.0, seed=4)
+def test_features_are_the_default_and_a_unit_box() -> None:
+    env = MiroSotParallelEnv(seconds=1.0)
+    space = env.observation_space("player_3")
+    assert env.observation == "features"
+    assert space.shape == (FEATURES_DIM,) and space.dtype == np.float32
+    assert np.all(space.low == 0.0) and np.all(space.high == 1.0)
+
+
+def _random_actions(env: MiroSotParallelEnv, rng: np.random.Generator) -> dict:
+    return {a: rng.uniform(-2000, 2000, 2).astype(np.float32) for a in env.agents}
+
+
+def test_features_equal_the_engines_batch_features_on_the_same_frame() -> None:
+    from engine_c import Engine
+
+    engine = Engine()  # a separate engine: the env's answers must not depend on its own
+    env = MiroSotParallelEnv(opponent="tier4", seconds=3.0, seed=5)
+    obs, _ = env.reset(seed=5)
+    rng = np.random.default_rng(5)
+    seen_values = []
+    unseen_players = 0
+    while True:
+        frame = env._frames[0]
+        sign = env.world.team_sign(0)[:, None]
+        s = engine.batch_features(frame.ball, env.world.ball_vel * sign, frame.ours,
+                                  frame.theirs)[0]
+        assert np.all((s >= 0.0) & (s <= 1.0))  # the engine's own range, not the env's clip
+        for i, agent in enumerate(AGENTS):
+            assert obs[agent].dtype == np.float32
+            assert env.observation_space(agent).contains(obs[agent])
+            np.testing.assert_array_equal(obs[agent], s[i].astype(np.float32))
+            if frame.ours[0, i + 1, 0] == 0:
+                unseen_players += 1
+                assert not obs[agent].any()  # an unseen player gets s = 0
+        seen_values.append(s)
+        if not env.agents:
+            break
+        obs, *_ = env.step(_random_actions(env, rng))
+    values = np.stack(seen_values)
+    assert values.shape == (181, 4, 6)
+    # a frozen or constant observation would pass the equality above without meaning much
+    assert all(np.ptp(values[:, :, k]) > 0.01 for k in range(5)), np.ptp(values, axis=(0, 1))
+
+
+def test_features_see_the_ball_velocity_in_team_zeros_frame() -> None:
+    # s2 (Eq 21) is about the ball's direction of motion: rolling toward the opponent goal
+    # must give a smaller s2 than rolling toward our own goal, in either half
+    for half in (0, 1):
+        env = MiroSotParallelEnv(opponent="still", seconds=1.0, seed=0)
+        env.reset(seed=0)
+        env.world.half[:] = half
+        sign = env.world.team_sign(0)[0]
+        s2 = []
+        for vx in (1500.0, -1500.0):  # toward the opponent goal, then toward ours
+            env.world.ball_vel[0] = (sign * vx, 0.0)
+            s2.append(env.features()[:, 1])
+        assert np.all(s2[0] < s2[1]), (half, s2)
+
+
+def test_bad_observation_kind_is_refused() -> None:
+    with pytest.raises(ValueError, match="observation must be one of"):
+        MiroSotParallelEnv(observation="pixels")
+
+
+def test_bad_tables_are_refused_with_a_clear_error() -> None:
+    from engine_c import TableError
+
+    with pytest.raises(TableError):
+        MiroSotParallelEnv(tables=b"not a table")
+
+
+def test_spaces_and_observation_layout_of_poses() -> None:
+    env = MiroSotParallelEnv(opponent="tier3", seconds=1.0, seed=4, observation="poses")
     obs, infos = env.reset(seed=4)
     assert env.agents == list(AGENTS) and set(infos) == set(AGENTS)
     frame = env._frames[0]
     for i, agent in enumerate(AGENTS, start=1):
         vector = obs[agent]
-        assert vector.shape == (OBS_DIM,) and vector.dtype == np.float32
+        assert vector.shape == (POSES_DIM,) and vector.dtype == np.float32
         assert env.observation_space(agent).contains(vector)
         np.testing.assert_allclose(vector[:4], frame.ours[0, i], atol=1e-3)  # own row first
         np.testing.assert_allclose(vector[4:7], frame.ball[0], atol=1e-3)
@@ -36,9 +116,10 @@ def test_spaces_and_observation_layout() -> None:
     assert space.shape == (2,) and space.high[0] == pytest.approx(SimConfig().wheel_speed_max_mm_s)
 
 
-def test_same_seed_same_episode() -> None:
+@pytest.mark.parametrize("observation", ["features", "poses"])
+def test_same_seed_same_episode(observation: str) -> None:
     def roll(seed: int) -> list[np.ndarray]:
-        env = MiroSotParallelEnv(seconds=1.0)
+        env = MiroSotParallelEnv(seconds=1.0, observation=observation)
         obs, _ = env.reset(seed=seed)
         out = [obs["player_2"]]
         rng = np.random.default_rng(0)
