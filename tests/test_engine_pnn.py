@@ -149,6 +149,59 @@ def test_extreme_counts_and_losses_match_golden(eng, seed: int, counts: list[int
     assert all(0 <= v <= Q16_ONE for v in post)
 
 
+def team_c(eng, t: Loaded, s_all: list[int]) -> tuple[list[list[int]], list[list[int]]]:  # noqa: ANN001
+    """(pnn_posteriors_team, pnn_posteriors of each agent's joint state), both from C."""
+    cs = eng.ffi.new("q16_t[24]", s_all)
+    team = eng.ffi.new("q16_t[24]")
+    eng.lib.pnn_posteriors_team(t.c, cs, team)
+    joint, post, single = eng.ffi.new("q16_t[24]"), eng.ffi.new("q16_t[6]"), []
+    for a in range(4):
+        eng.lib.pnn_joint_state(cs, a, joint)
+        eng.lib.pnn_posteriors(t.c, joint, post)
+        single.append(list(post))
+    return [list(team[6 * a : 6 * a + 6]) for a in range(4)], single
+
+
+@settings(max_examples=30)
+@given(seed=st.integers(0, 2**32 - 1),
+       s_all=st.lists(st.integers(-Q16_ONE, 2 * Q16_ONE), min_size=24, max_size=24))  # fmt: skip
+@example(seed=1, s_all=[0] * 24)
+@example(seed=2, s_all=[Q16_ONE] * 24)
+def test_team_posteriors_equal_each_agents(eng, seed: int, s_all: list[int]) -> None:
+    """One pass over the samples for all four agents: the same integers as four
+    pnn_posteriors calls on the four joint states, in C and in the golden model
+    (tables with empty, short and non-contributing classes; states out of [0, 1])."""
+    t = Loaded(eng, pnn_table(seed))
+    team, single = team_c(eng, t, s_all)
+    assert team == single
+    assert team == gp.pnn_posteriors_team(t.g, s_all)
+    assert team == [gp.pnn_posteriors(t.g, gp.pnn_joint_state(s_all, a)) for a in range(4)]
+
+
+@settings(max_examples=10)
+@given(seed=st.integers(0, 2**32 - 1), counts=st.lists(st.integers(0, 1 << 24), min_size=6,
+       max_size=6), losses=st.lists(st.sampled_from([0.0, 1 / 65536, 1.0, 1024.0]),
+       min_size=6, max_size=6), sigma=st.sampled_from([1 / 64, 0.05, 0.3, 1024.0]))  # fmt: skip
+def test_team_posteriors_full_tables_and_extreme_sigma(eng, seed: int, counts: list[int],
+                                                       losses: list[float], sigma: float) -> None:
+    """64 samples per class (the MAX_SAMPLES bound), extreme counts and losses, sigma at
+    both ends of its allowed range [1/64, 1024] (docs/tables.md)."""
+    t = Loaded(eng, pnn_table(seed, counts=counts, losses=losses, n_max=64, sigma=sigma))
+    s_all = np.random.default_rng(seed).integers(0, Q16_ONE + 1, 24).tolist()
+    team, single = team_c(eng, t, s_all)
+    assert team == single == gp.pnn_posteriors_team(t.g, s_all)
+
+
+def test_team_posteriors_without_evidence(eng) -> None:
+    """No samples: every agent gets the priors, or the uniform fall-back without counts."""
+    s_all = [Q16_ONE // 3] * 24
+    empty = Loaded(eng, build_tables(np.full(729, 1)))
+    assert team_c(eng, empty, s_all)[0] == [[(Q16_ONE + 3) // 6] * 6] * 4
+    priors = Loaded(eng, build_tables(np.full(729, 1), pnn_class_counts=[1, 0, 3, 0, 0, 0]))
+    team, single = team_c(eng, priors, s_all)
+    assert team == single == [gp.pnn_priors(priors.g)] * 4
+
+
 def test_joint_state_layout(eng) -> None:
     s_all = list(range(24))
     for agent, order in ((0, [0, 1, 2, 3]), (2, [2, 0, 1, 3]), (3, [3, 0, 1, 2]), (9, [3, 0, 1, 2]),

@@ -32,13 +32,7 @@ def _scramble(world: World, rng: np.random.Generator) -> None:
             world.robots[m, 0, r] = [p[0], p[1], rng.uniform(-np.pi, np.pi)]
 
 
-# Known failures (issue 4, reported to the lead): the engine's formations of these
-# situations break sim.referee's current placement rules; strict, so a fix shows up.
-KNOWN_ILLEGAL = {(Situation.KICKOFF, 0), (Situation.KICKOFF, 1), (Situation.FREE_KICK, 1),
-                 (Situation.FREE_BALL, 0), (Situation.GOAL_KICK, 0)}
-CASES = [pytest.param(s, t, id=f"{s.name}-{'us' if t == 0 else 'them'}",
-                      marks=[pytest.mark.xfail(strict=True, reason="formation not yet legal")]
-                      if (s, t) in KNOWN_ILLEGAL else [])
+CASES = [pytest.param(s, t, id=f"{s.name}-{'us' if t == 0 else 'them'}")
          for s in SITUATIONS for t in (0, 1)]
 
 

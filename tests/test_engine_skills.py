@@ -96,3 +96,33 @@ def test_stuck_recovery_c_equals_golden() -> None:
         assert a.tolist() == np.asarray(b).tolist()
         signs.add(int(np.sign(a[1].sum())))
     assert {1, -1} <= signs
+
+
+def test_keeper_lets_go_of_a_held_ball_before_the_limit() -> None:
+    """Tried: the ball at rest 70 mm in front of the keeper inside the goal area (the referee
+    counts that as holding), the keeper jittering 25 mm along its line so the stuck detector
+    stays out of it, for 360 frames. C and golden agree on every command and on the hold
+    count; from the 300th frame (5 s at 60 fps, half the 10 s limit) the keeper drives
+    sideways along its line (heading pi/2: both wheels forward, nearly equal) away from the
+    ball, and the count resets once it is out of reach (100 mm)."""
+    e, g = engine_c.Engine(), engine_c.GoldenEngine()
+    theirs = np.array([[1, 1040, 0, 1.57], [1, -600, 850, 0], [1, -300, 850, 0],
+                       [1, 0, 850, 0], [1, 300, 850, 0]], dtype=float)
+    ball = (1.0, -970.0, 0.0)
+    held = []
+    for k in range(360):
+        ours = np.array([[1, -1040, 25.0 * (k % 2), 1.57], [1, 200, -300, 0], [1, 0, 300, 0],
+                         [1, -300, -600, 0], [1, -300, 600, 0]], dtype=float)
+        a = e.step(ball, ours, theirs, "play")
+        b = g.step(ball, ours, theirs, "play")
+        assert a.tolist() == np.asarray(b).tolist()
+        assert int(e._engine.keeper_hold) == g.engine.keeper_hold == k + 1
+        held.append(a[0].copy())
+    release = np.array(held[330:])
+    assert (release > 0).all() and (np.abs(release[:, 0] - release[:, 1]) < 100).all()
+    assert not all((w > 0).all() and abs(w[0] - w[1]) < 100 for w in held[250:299])
+    # Out of reach: the count starts again.
+    ours[0] = [1, -1040, 190, 1.57]
+    e.step(ball, ours, theirs, "play")
+    g.step(ball, ours, theirs, "play")
+    assert int(e._engine.keeper_hold) == g.engine.keeper_hold == 0

@@ -51,6 +51,7 @@ void mirosot_engine_reset(engine_t *e)
     mirosot_ballfilter_reset(&e->ball_filter);
     mirosot_roles_reset(&e->roles);
     e->last_state = MIROSOT_GS_STOP;
+    e->keeper_hold = 0;
     for (i = 0; i < MIROSOT_ROBOTS; i++) {
         e->actions[i] = 0;
         e->prev_wheel[i][0] = 0;
@@ -76,7 +77,7 @@ void mirosot_engine_reset(engine_t *e)
 void mirosot_engine_decide(engine_t *e, const mirosot_frame_t *f, const mirosot_ball_t *b)
 {
     const mirosot_tables_t *t = e->tables;
-    q16_t s_all[MIROSOT_FIELD_PLAYERS * 6], joint[MIROSOT_PNN_DIM];
+    q16_t s_all[MIROSOT_FIELD_PLAYERS * 6];
     q16_t post[MIROSOT_MAX_JOINT_TEAMMATES * 6];
     int32_t i, k, m = t->n_joint_teammates;
     int32_t need_pnn = mirosot_tables_has_q(t) && m > 0;
@@ -84,13 +85,11 @@ void mirosot_engine_decide(engine_t *e, const mirosot_frame_t *f, const mirosot_
     mirosot_features_all(&e->fp, f, b, e->features);
     for (i = 0; i < MIROSOT_FIELD_PLAYERS; i++)
         for (k = 0; k < 6; k++) s_all[i * 6 + k] = e->features[i].s[k];
-    for (i = 0; i < MIROSOT_FIELD_PLAYERS; i++) {
-        if (need_pnn) {
-            pnn_joint_state(s_all, i, joint);
-            pnn_posteriors(t, joint, e->posteriors[i]);
-        } else {
+    if (need_pnn) { /* all four players' joint states in one pass over the samples */
+        pnn_posteriors_team(t, s_all, &e->posteriors[0][0]);
+    } else {
+        for (i = 0; i < MIROSOT_FIELD_PLAYERS; i++)
             for (k = 0; k < 6; k++) e->posteriors[i][k] = 0;
-        }
     }
     for (i = 0; i < MIROSOT_FIELD_PLAYERS; i++) {
         int32_t n = 0, j;
@@ -143,9 +142,14 @@ int32_t mirosot_engine_step(engine_t *e, const mirosot_frame_t *frame, mirosot_c
     w.sp = &e->sp;
     if (gs == MIROSOT_GS_PLAY) {
         if (mirosot_decision_due(&e->roles, f.frame, e->period)) mirosot_engine_decide(e, &f, &b);
-        mirosot_keeper_wheels(&w, wheels[0]);
+        e->keeper_hold = mirosot_keeper_hold_update(e->keeper_hold, &w);
+        if (e->keeper_hold >= q16_round_to_int(e->sp.v[MIROSOT_SKILL_KEEPER_HOLD_FRAMES]))
+            mirosot_keeper_release_wheels(&w, wheels[0]); /* the 10 s holding rule */
+        else
+            mirosot_keeper_wheels(&w, wheels[0]);
         for (i = 1; i < MIROSOT_ROBOTS; i++) mirosot_skill_wheels(&w, i, e->actions[i], wheels[i]);
     } else {
+        e->keeper_hold = 0; /* the referee restarts the holding clock too */
         for (i = 0; i < MIROSOT_ROBOTS; i++) mirosot_setplay_wheels(&w, gs, i, wheels[i]);
     }
     for (i = 0; i < MIROSOT_ROBOTS; i++) { /* stuck detector: may override with a recovery */

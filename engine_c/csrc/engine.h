@@ -45,6 +45,7 @@ typedef struct {
     q16_t posteriors[4][6];       /* PNN posteriors of robots 1..4 at the last decision */
     int32_t prev_wheel[5][2];     /* the previous commands, for the acceleration limit */
     mirosot_stuck_t stuck[5];     /* stuck detector per robot (motion.h) */
+    int32_t keeper_hold;          /* frames the keeper has been at a ball in its area (keeper.h) */
     mirosot_policy_scratch_t scratch;
 } engine_t;
 

@@ -49,3 +49,33 @@ void mirosot_keeper_wheels(const mirosot_world_t *w, q16_t wheels[2])
     mirosot_keeper_target(w, &t);
     mirosot_motion_drive(&w->sp->motion, &w->frame->ours[0], &t, wheels);
 }
+
+int32_t mirosot_keeper_hold_update(int32_t hold, const mirosot_world_t *w)
+{
+    const mirosot_robot_t *k = &w->frame->ours[0];
+    if (!k->seen) return hold; /* no evidence this frame: keep the count */
+    if (!ball_in_goal_area(w->ball->x, w->ball->y)
+        || geom_dist(k->x, k->y, w->ball->x, w->ball->y) > MIROSOT_KEEPER_HOLD_REACH)
+        return 0;
+    return hold < INT32_MAX ? hold + 1 : hold;
+}
+
+void mirosot_keeper_release_wheels(const mirosot_world_t *w, q16_t wheels[2])
+{
+    const mirosot_robot_t *k = &w->frame->ours[0];
+    mirosot_target_t t;
+    q16_t side = k->y >= w->ball->y ? MIROSOT_KEEPER_RELEASE_DISTANCE
+                                    : q16_neg(MIROSOT_KEEPER_RELEASE_DISTANCE);
+    wheels[0] = 0;
+    wheels[1] = 0;
+    if (!k->seen) return;
+    /* sideways along the goal line, on its own side of the ball: backing away
+     * would run into the goal, forward would push the ball */
+    t.x = q16_clamp(k->x, q16_add(-MIROSOT_HALF_LENGTH, MIROSOT_ROBOT_HALF), 0);
+    t.y = q16_add(w->ball->y, side);
+    t.heading = Q16_HALF_PI;
+    t.use_heading = 0;
+    t.speed = w->sp->v[MIROSOT_SKILL_KEEPER_SPEED];
+    t.avoid = 0;
+    mirosot_motion_drive(&w->sp->motion, k, &t, wheels);
+}

@@ -82,6 +82,30 @@ void mirosot_motion_avoid(const mirosot_frame_t *f, int32_t self, q16_t clearanc
     t->use_heading = 0;
 }
 
+void mirosot_motion_round_point(const mirosot_robot_t *me, q16_t px, q16_t py, q16_t clearance,
+                                mirosot_target_t *t)
+{
+    q16_t ux, uy, rho = geom_unit(q16_sub(t->x, me->x), q16_sub(t->y, me->y), &ux, &uy);
+    q16_t rx = q16_sub(px, me->x), ry = q16_sub(py, me->y), proj, lat, side, wx, wy;
+    q16_t xlim = q16_sub(MIROSOT_HALF_LENGTH, MIROSOT_ROBOT_HALF);
+    q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF);
+    if (rho <= clearance) return;
+    proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy));
+    lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux));
+    if (proj <= 0 || proj >= rho || q16_abs(lat) >= clearance) return;
+    side = lat >= 0 ? q16_neg(2 * clearance) : 2 * clearance;
+    wx = q16_clamp(q16_add(q16_add(px, q16_mul(side, uy)), q16_mul(clearance, ux)),
+                   q16_neg(xlim), xlim);
+    wy = q16_clamp(q16_add(q16_sub(py, q16_mul(side, ux)), q16_mul(clearance, uy)),
+                   q16_neg(ylim), ylim);
+    /* a waypoint the wall clamp left at the robot would hold it still for
+     * ever (a ball in a corner): go on to the target instead */
+    if (geom_dist(wx, wy, me->x, me->y) <= clearance / 2) return;
+    t->x = wx;
+    t->y = wy;
+    t->use_heading = 0;
+}
+
 void mirosot_stuck_reset(mirosot_stuck_t *s)
 {
     s->ax = 0;

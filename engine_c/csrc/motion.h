@@ -19,6 +19,14 @@
  * robot never arrives at the waypoint and stops beside the obstacle); an
  * obstacle nearer than `clearance` ahead is passed two clearances wide. Recomputed every frame, this bends the path round the obstacle.
  *
+ * Round a point (mirosot_motion_round_point): a point (the ball) on the
+ * straight way to the target (projection in (0, rho), within `clearance` of
+ * the way) is passed on the far side by the waypoint point -/+ 2 clearance * n
+ * + clearance * u: wider than motion_avoid, since the straight way to the
+ * waypoint must not graze the point either. A waypoint that the wall clamp
+ * leaves within clearance / 2 of the robot is dropped (the robot would stand
+ * still at it for ever, a ball in a corner): the robot goes on to the target.
+ *
  * Stuck detector (mirosot_stuck_apply): a seen robot whose mean wheel command
  * was at least MIROSOT_STUCK_PUSH mm/s while it stayed within `move` mm of its
  * anchor for `frames` frames is stuck (pinned on a wall, a corner or a robot);
@@ -66,6 +74,8 @@ void mirosot_motion_drive(const mirosot_motion_params_t *p, const mirosot_robot_
 int32_t mirosot_motion_limit(q16_t wheel, int32_t previous, int32_t limit, int32_t accel);
 void mirosot_motion_avoid(const mirosot_frame_t *f, int32_t self, q16_t clearance,
                           mirosot_target_t *t);
+void mirosot_motion_round_point(const mirosot_robot_t *me, q16_t px, q16_t py, q16_t clearance,
+                                mirosot_target_t *t);
 void mirosot_stuck_reset(mirosot_stuck_t *s);
 void mirosot_stuck_apply(mirosot_stuck_t *s, const mirosot_robot_t *r, const int32_t prev[2],
                          int32_t frames, q16_t move, int32_t recover_frames, q16_t recover_speed,

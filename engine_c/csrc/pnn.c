@@ -59,43 +59,65 @@ static int64_t sq_distance_row(const q16_t *s, const q16_t *w)
     return d2;
 }
 
-/* x * y / 2^30 for non-negative Q30 values, half up (a shift of a non-negative value) */
-static int64_t mul_q30(int64_t x, int64_t y) { return (x * y + (INT64_C(1) << 29)) >> 30; }
+/* x * y / 2^30 for non-negative Q30 values, half up (unsigned: the same value, no
+ * sign fix-ups in the hot loop) */
+static uint64_t mul_q30(uint64_t x, uint64_t y) { return (x * y + (UINT64_C(1) << 29)) >> 30; }
+
+/* pnn_exp_neg_q30 for 0 < x < EXP_ZERO_WHOLE * 2^24, where every term is non-negative:
+ * unsigned divisions by the constants give the same quotients as signed ones */
+static q30_t exp_neg_q30_positive(uint64_t x_q24)
+{
+    /* exp(-x) = exp(-whole) exp(-j/16) exp(-r), r < 1/16: the last by its Taylor
+     * series to r^5 (truncation r^6/720 < 0.1 LSB), Horner in Q30, half up */
+    const uint64_t whole = x_q24 >> 24;
+    const uint64_t j = (x_q24 >> 20) & 15;
+    const uint64_t r = (x_q24 & 0xFFFFF) << 6; /* Q24 -> Q30 */
+    const uint64_t one = (uint64_t)Q30_ONE;
+    uint64_t e = one - (r + 2) / 5;
+    e = one - (mul_q30(r, e) + 2) / 4;
+    e = one - (mul_q30(r, e) + 1) / 3;
+    e = one - (mul_q30(r, e) + 1) / 2;
+    e = one - mul_q30(r, e);
+    return (q30_t)mul_q30((uint64_t)EXP_INT_Q30[whole], mul_q30((uint64_t)EXP_SIXTEENTH_Q30[j], e));
+}
 
 q30_t pnn_exp_neg_q30(int64_t x_q24)
 {
     if (x_q24 <= 0) {
         return Q30_ONE;
     }
-    const int64_t whole = x_q24 >> 24;
-    if (whole >= EXP_ZERO_WHOLE) {
+    if ((x_q24 >> 24) >= EXP_ZERO_WHOLE) {
         return 0;
     }
-    /* exp(-x) = exp(-whole) exp(-j/16) exp(-r), r < 1/16: the last by its Taylor
-     * series to r^5 (truncation r^6/720 < 0.1 LSB), Horner in Q30, half up */
-    const int64_t j = (x_q24 >> 20) & 15;
-    const int64_t r = (x_q24 & 0xFFFFF) << 6; /* Q24 -> Q30 */
-    int64_t e = Q30_ONE - (r + 2) / 5;
-    e = Q30_ONE - (mul_q30(r, e) + 2) / 4;
-    e = Q30_ONE - (mul_q30(r, e) + 1) / 3;
-    e = Q30_ONE - (mul_q30(r, e) + 1) / 2;
-    e = Q30_ONE - mul_q30(r, e);
-    return (q30_t)mul_q30(EXP_INT_Q30[whole], mul_q30(EXP_SIXTEENTH_Q30[j], e));
+    return exp_neg_q30_positive((uint64_t)x_q24);
 }
 
-q30_t pnn_pattern(int64_t d2, int64_t d2_min, q16_t sigma)
+/* 2 sigma^2 in Q32 from the table's sigma, clamped to [1, SIGMA_CAP] */
+static int64_t two_sigma_sq(q16_t sigma)
 {
     const int64_t sig = sigma < 1 ? 1 : (sigma > SIGMA_CAP ? SIGMA_CAP : sigma);
-    const int64_t den = 2 * sig * sig; /* 2 sigma^2, Q32 */
-    const int64_t rel = d2 - d2_min;   /* Q32; the factor exp(-d2_min/2 sigma^2) cancels in Eq 8 */
+    return 2 * sig * sig;
+}
+
+/* Eq 4 relative to the nearest sample for den = two_sigma_sq: once per call, not per sample */
+static q30_t pattern_den(int64_t d2, int64_t d2_min, int64_t den)
+{
+    const int64_t rel = d2 - d2_min; /* Q32; the factor exp(-d2_min/2 sigma^2) cancels in Eq 8 */
     if (rel <= 0) {
         return Q30_ONE;
     }
     if (rel >= EXP_ZERO_WHOLE * den) {
         return 0; /* x >= 22 (Q24 rounding only adds): the result is 0, skip the division */
     }
-    const int64_t capped = rel > (INT64_C(1) << 37) ? (INT64_C(1) << 37) : rel; /* keeps * 2^24 < 2^62 */
-    return pnn_exp_neg_q30((capped * (INT64_C(1) << 24) + den / 2) / den); /* Eq 4, x in Q24 half up */
+    const uint64_t capped = (uint64_t)(rel > (INT64_C(1) << 37) ? (INT64_C(1) << 37) : rel); /* * 2^24 < 2^62 */
+    const uint64_t x = (capped << 24) + (uint64_t)den / 2;
+    const uint64_t q = x / (uint64_t)den; /* Eq 4, x in Q24 half up; < 22 * 2^24 + 1 */
+    return q >> 24 >= EXP_ZERO_WHOLE ? 0 : exp_neg_q30_positive(q);
+}
+
+q30_t pnn_pattern(int64_t d2, int64_t d2_min, q16_t sigma)
+{
+    return pattern_den(d2, d2_min, two_sigma_sq(sigma));
 }
 
 /* v_K l_K (Eq 9 numerator times Eq 10 loss): < 2^24 * 2^26 = 2^50 */
@@ -107,7 +129,7 @@ static int64_t prior_loss(const mirosot_tables_t *t, int k)
 
 int32_t pnn_class_densities(const mirosot_tables_t *t, const q16_t *joint, q30_t *f)
 {
-    const q16_t sigma = t->params[MIROSOT_PARAM_PNN_SIGMA];
+    const int64_t den = two_sigma_sq(t->params[MIROSOT_PARAM_PNN_SIGMA]);
     q16_t w[MIROSOT_PNN_DIM], s[MIROSOT_PNN_DIM];
     int64_t d2[MAX_SAMPLES];
     int64_t d2_min = INT64_MAX;
@@ -140,7 +162,7 @@ int32_t pnn_class_densities(const mirosot_tables_t *t, const q16_t *joint, q30_t
         }
         int64_t sum = 0; /* <= 64 * 2^30 */
         for (int32_t j = 0; j < n && used < MAX_SAMPLES; j++) {
-            sum += pnn_pattern(d2[used++], d2_min, sigma); /* Eq 4, Eq 5 */
+            sum += pattern_den(d2[used++], d2_min, den); /* Eq 4, Eq 5 */
         }
         f[k] = (q30_t)((sum + n / 2) / n); /* Eq 7: the 1/n_K mean, half up */
     }
@@ -205,12 +227,12 @@ static uint64_t shr_u128(u128_t a, int s)
     return (a.lo >> s) | (a.hi << (64 - s));
 }
 
-void pnn_posteriors(const mirosot_tables_t *t, const q16_t *joint, q16_t *post)
+/* Eq 8 from the class densities f (any: some class contributes) */
+static void posteriors_from_densities(const mirosot_tables_t *t, int32_t any, const q30_t *f,
+                                      q16_t *post)
 {
-    q30_t f[MIROSOT_N_ACTIONS];
     u128_t p[MIROSOT_N_ACTIONS];
     u128_t total = {0, 0};
-    const int32_t any = pnn_class_densities(t, joint, f);
     for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
         /* Eq 8 numerator h_K l_K f_K with h_K = v_K / v: the common 1/v cancels, so
          * v_K l_K f_K (< 2^50 * 2^30) exactly, in 128 bits */
@@ -240,6 +262,108 @@ void pnn_posteriors(const mirosot_tables_t *t, const q16_t *joint, q16_t *post)
     }
     for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
         post[k] = (q16_t)((scaled[k] * Q16_ONE + scaled_total / 2) / scaled_total); /* Eq 8 normalised */
+    }
+}
+
+void pnn_posteriors(const mirosot_tables_t *t, const q16_t *joint, q16_t *post)
+{
+    q30_t f[MIROSOT_N_ACTIONS];
+    const int32_t any = pnn_class_densities(t, joint, f);
+    posteriors_from_densities(t, any, f, post);
+}
+
+/* compile-time check: the joint state is 4 blocks of 6 (pnn_joint_state's layout), and
+ * team_row_distances below spells out the four players' sums */
+typedef char pnn_dim_is_four_agents_by_inputs[MIROSOT_PNN_DIM == MIROSOT_N_AGENTS * MIROSOT_N_INPUTS &&
+                                              MIROSOT_N_AGENTS == 4 ? 1 : -1];
+
+/* One stored row against the four agents' joint states. With D[p][b] = ||s_p - w_b||^2
+ * (player p's clamped state against the row's block b), agent a's joint state puts s_a
+ * in block 0 and each other player p in block p + 1 (p < a) or p (p > a), so its d2 is
+ * D[a][0] + sum_{p != a} D[p][slot]: the same 24 exact squares as sq_distance_row,
+ * summed in another order (exact int64, so the same integer). */
+static void team_row_distances(const q16_t *s, const q16_t *row, int64_t *d2)
+{
+    int64_t dist[MIROSOT_N_AGENTS][MIROSOT_N_AGENTS];
+    q16_t w[MIROSOT_PNN_DIM];
+    for (int i = 0; i < MIROSOT_PNN_DIM; i++) {
+        w[i] = (q16_t)unit(row[i]); /* once per row, not once per agent */
+    }
+    for (int b = 0; b < MIROSOT_N_AGENTS; b++) {
+        /* the four players against block b: four independent sums per component */
+        int64_t a0 = 0, a1 = 0, a2 = 0, a3 = 0;
+        for (int i = 0; i < MIROSOT_N_INPUTS; i++) {
+            const int64_t wi = w[b * MIROSOT_N_INPUTS + i];
+            const int64_t d0 = s[i] - wi, d1 = s[MIROSOT_N_INPUTS + i] - wi;
+            const int64_t d2_ = s[2 * MIROSOT_N_INPUTS + i] - wi, d3 = s[3 * MIROSOT_N_INPUTS + i] - wi;
+            a0 += d0 * d0;
+            a1 += d1 * d1;
+            a2 += d2_ * d2_;
+            a3 += d3 * d3;
+        }
+        dist[0][b] = a0;
+        dist[1][b] = a1;
+        dist[2][b] = a2;
+        dist[3][b] = a3;
+    }
+    for (int a = 0; a < MIROSOT_N_AGENTS; a++) {
+        int64_t acc = dist[a][0];
+        for (int p = 0; p < MIROSOT_N_AGENTS; p++) {
+            if (p != a) {
+                acc += dist[p][p < a ? p + 1 : p];
+            }
+        }
+        d2[a] = acc;
+    }
+}
+
+void pnn_posteriors_team(const mirosot_tables_t *t, const q16_t *s_all, q16_t *post)
+{
+    const int64_t den = two_sigma_sq(t->params[MIROSOT_PARAM_PNN_SIGMA]);
+    q16_t s[MIROSOT_PNN_DIM], w[MIROSOT_PNN_DIM];
+    int64_t d2[MAX_SAMPLES][MIROSOT_N_AGENTS];
+    int64_t d2_min[MIROSOT_N_AGENTS];
+    int32_t any = 0, used = 0;
+    for (int i = 0; i < MIROSOT_PNN_DIM; i++) {
+        s[i] = (q16_t)unit(s_all[i]); /* the joint states are permutations of s_all */
+    }
+    for (int a = 0; a < MIROSOT_N_AGENTS; a++) {
+        d2_min[a] = INT64_MAX;
+    }
+    /* pass 1, as pnn_class_densities: every sample row of the contributing classes
+     * read once for all four agents */
+    for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
+        const int32_t n = (int32_t)t->pnn_n[k];
+        const int32_t contributes = n > 0 && prior_loss(t, k) > 0;
+        for (int32_t j = 0; contributes && j < n && used < MAX_SAMPLES; j++) {
+            mirosot_tables_sample_row(t, k, j, w);
+            team_row_distances(s, w, d2[used]);
+            for (int a = 0; a < MIROSOT_N_AGENTS; a++) {
+                if (d2[used][a] < d2_min[a]) {
+                    d2_min[a] = d2[used][a];
+                }
+            }
+            used++;
+        }
+        any |= contributes;
+    }
+    /* pass 2, per agent: Eq 4 relative to its nearest sample, Eq 5, Eq 7, then Eq 8 */
+    for (int a = 0; a < MIROSOT_N_AGENTS; a++) {
+        q30_t f[MIROSOT_N_ACTIONS];
+        used = 0;
+        for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
+            const int32_t n = (int32_t)t->pnn_n[k];
+            f[k] = 0;
+            if (n == 0 || prior_loss(t, k) == 0) {
+                continue;
+            }
+            int64_t sum = 0;
+            for (int32_t j = 0; j < n && used < MAX_SAMPLES; j++) {
+                sum += pattern_den(d2[used++][a], d2_min[a], den); /* Eq 4, Eq 5 */
+            }
+            f[k] = (q30_t)((sum + n / 2) / n); /* Eq 7 */
+        }
+        posteriors_from_densities(t, any, f, &post[a * MIROSOT_N_ACTIONS]);
     }
 }
 

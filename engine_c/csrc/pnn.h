@@ -40,6 +40,11 @@ void pnn_priors(const mirosot_tables_t *t, q16_t *h);
 /* Eq 8: normalised posteriors P_K proportional to v_K l_K f_K (Q16, sum
  * ~ Q16_ONE). When no class contributes: the priors, or uniform if v = 0. */
 void pnn_posteriors(const mirosot_tables_t *t, const q16_t *joint, q16_t *post);
+/* The four agents' posteriors at once: post[a * 6 + k] is pnn_posteriors of
+ * pnn_joint_state(s_all, a), bit for bit, from ONE pass over the samples (the
+ * joint states differ only in the order of the players' blocks, so each stored
+ * row is read once and its 4 x 4 block distances give all four d2). */
+void pnn_posteriors_team(const mirosot_tables_t *t, const q16_t *s_all, q16_t *post);
 /* Predicted action 1..6: argmax of the posteriors, ties -> lower action. */
 int32_t pnn_predict(const q16_t *post);
 /* cdef-end */

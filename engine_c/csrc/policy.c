@@ -46,27 +46,41 @@ int32_t mirosot_policy_weights(const q16_t *posteriors, int32_t m, q16_t *weight
     return n;
 }
 
+/* The six Eq 13 sums of one rule over the listed weights: acc[a1 - 1] = sum_i w[i] q(rule,
+ * (a1 - 1) * 6^m + k_i), k_i = index[i] (index NULL: k_i = i). Each weight is loaded once
+ * for the six actions (one multiply per q value, the scalar limit); |W| <= 1, |q| < 2^31,
+ * 216 terms: every partial sum < 2^55, exact, so the order of the additions does not
+ * change the totals. */
+static void rule_sums(const mirosot_tables_t *t, int32_t rule, const int32_t *index,
+                      const q16_t *weights, int32_t count, int32_t n_weights, q16_t q_out[6])
+{
+    const uint8_t *base = t->bytes + t->q_offset + 4u * (uint32_t)rule * (uint32_t)t->n_joint;
+    const size_t stride = 4u * (size_t)n_weights; /* bytes from one a1 row to the next */
+    int64_t acc0 = 0, acc1 = 0, acc2 = 0, acc3 = 0, acc4 = 0, acc5 = 0;
+    int32_t i;
+    for (i = 0; i < count; i++) {
+        const int64_t w = weights[i];
+        const uint8_t *p = base + 4u * (uint32_t)(index != NULL ? index[i] : i);
+        acc0 += w * rd_i32(p);
+        acc1 += w * rd_i32(p + stride);
+        acc2 += w * rd_i32(p + 2 * stride);
+        acc3 += w * rd_i32(p + 3 * stride);
+        acc4 += w * rd_i32(p + 4 * stride);
+        acc5 += w * rd_i32(p + 5 * stride);
+    }
+    q_out[0] = round_q32(acc0);
+    q_out[1] = round_q32(acc1);
+    q_out[2] = round_q32(acc2);
+    q_out[3] = round_q32(acc3);
+    q_out[4] = round_q32(acc4);
+    q_out[5] = round_q32(acc5);
+}
+
 /* Eq 13 for one rule: q_out[a1 - 1] = sum_k W[k] q(rule, (a1 - 1) * 6^m + k) */
 void mirosot_policy_rule_q(const mirosot_tables_t *t, int32_t rule, const q16_t *weights,
                            int32_t n_weights, q16_t q_out[6])
 {
-    const uint8_t *base = t->bytes + t->q_offset + 4u * (uint32_t)rule * (uint32_t)t->n_joint;
-    int32_t a, k;
-    for (a = 0; a < MIROSOT_N_ACTIONS; a++) {
-        const uint8_t *p = base + 4u * (uint32_t)(a * n_weights);
-        /* |W| <= 1, |q| < 2^31, 216 terms: every partial sum < 2^55, exact, so the
-         * four interleaved accumulators (for instruction-level parallelism) give the
-         * same total as one */
-        int64_t acc0 = 0, acc1 = 0, acc2 = 0, acc3 = 0;
-        for (k = 0; k + 4 <= n_weights; k += 4) {
-            acc0 += (int64_t)weights[k] * rd_i32(p + 4 * k);
-            acc1 += (int64_t)weights[k + 1] * rd_i32(p + 4 * k + 4);
-            acc2 += (int64_t)weights[k + 2] * rd_i32(p + 4 * k + 8);
-            acc3 += (int64_t)weights[k + 3] * rd_i32(p + 4 * k + 12);
-        }
-        for (; k < n_weights; k++) acc0 += (int64_t)weights[k] * rd_i32(p + 4 * k);
-        q_out[a] = round_q32(acc0 + acc1 + acc2 + acc3);
-    }
+    rule_sums(t, rule, NULL, weights, n_weights, n_weights, q_out);
 }
 
 /* Eq 13 over the non-zero weights only: the same exact sum as mirosot_policy_rule_q */
@@ -74,14 +88,7 @@ void mirosot_policy_rule_q_sparse(const mirosot_tables_t *t, int32_t rule, const
                                   const q16_t *weights, int32_t n_nonzero, int32_t n_weights,
                                   q16_t q_out[6])
 {
-    const uint8_t *base = t->bytes + t->q_offset + 4u * (uint32_t)rule * (uint32_t)t->n_joint;
-    int32_t a, k;
-    for (a = 0; a < MIROSOT_N_ACTIONS; a++) {
-        const uint8_t *p = base + 4u * (uint32_t)(a * n_weights);
-        int64_t acc = 0;
-        for (k = 0; k < n_nonzero; k++) acc += (int64_t)weights[k] * rd_i32(p + 4 * index[k]);
-        q_out[a] = round_q32(acc);
-    }
+    rule_sums(t, rule, index, weights, n_nonzero, n_weights, q_out);
 }
 
 static int32_t argmax6(const q16_t *q)

@@ -64,7 +64,7 @@ static void placement(const mirosot_world_t *w, int32_t gs, int32_t robot, miros
         }
         case MIROSOT_GS_FREE_BALL_US:
         case MIROSOT_GS_FREE_BALL_THEM:
-            place(t, q16_sub(bx, q16_add(MIROSOT_FREE_BALL_DISTANCE, MM(30))), by, 0, speed);
+            place(t, q16_sub(bx, MIROSOT_FREE_BALL_DISTANCE), by, 0, speed);
             return;
         default: break;
         }
@@ -82,9 +82,9 @@ static void placement(const mirosot_world_t *w, int32_t gs, int32_t robot, miros
     place(t, MM(FORMATION[gs][robot - 1][0]), MM(FORMATION[gs][robot - 1][1]), 0, speed);
 }
 
-/* Where the other team kicks, or at a free ball, a placement nearer the ball
- * than the rule's 250 mm (plus a margin for arriving) moves out along the
- * line from the ball. */
+/* Where the other team kicks, or at a free ball, a drive target nearer the
+ * ball than the rule's 250 mm plus a margin (a robot stops within `arrive` of
+ * its target, from any side) moves out along the line from the ball. */
 static void keep_off_ball(const mirosot_world_t *w, int32_t gs, mirosot_target_t *t)
 {
     q16_t keep = q16_add(MIROSOT_FREE_BALL_DISTANCE, MM(40)), ux, uy, d;
@@ -102,31 +102,6 @@ void mirosot_setplay_target(const mirosot_world_t *w, int32_t gs, int32_t robot,
 {
     if (gs < MIROSOT_GS_KICKOFF_US || gs >= MIROSOT_GS_COUNT) gs = MIROSOT_GS_KICKOFF_THEM;
     placement(w, gs, robot, t);
-    keep_off_ball(w, gs, t);
-}
-
-/* While placing, the ball is an obstacle: a ball on the straight way to the
- * target (before it, within `clearance` of the way) is passed on the far side
- * by a waypoint two clearances beside it and one past it (as in motion_avoid,
- * but wider: the straight way to the waypoint must not graze the ball). */
-static void steer_round_ball(const mirosot_world_t *w, int32_t robot, q16_t clearance,
-                             mirosot_target_t *t)
-{
-    const mirosot_robot_t *me = &w->frame->ours[robot];
-    q16_t ux, uy, rho = geom_unit(q16_sub(t->x, me->x), q16_sub(t->y, me->y), &ux, &uy);
-    q16_t rx = q16_sub(w->ball->x, me->x), ry = q16_sub(w->ball->y, me->y), proj, lat, side;
-    q16_t xlim = q16_sub(MIROSOT_HALF_LENGTH, MIROSOT_ROBOT_HALF);
-    q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF);
-    if (rho <= clearance) return;
-    proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy));
-    lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux));
-    if (proj <= 0 || proj >= rho || q16_abs(lat) >= clearance) return;
-    side = lat >= 0 ? q16_neg(2 * clearance) : 2 * clearance;
-    t->x = q16_clamp(q16_add(q16_add(w->ball->x, q16_mul(side, uy)), q16_mul(clearance, ux)),
-                     q16_neg(xlim), xlim);
-    t->y = q16_clamp(q16_add(q16_sub(w->ball->y, q16_mul(side, ux)), q16_mul(clearance, uy)),
-                     q16_neg(ylim), ylim);
-    t->use_heading = 0;
 }
 
 void mirosot_setplay_wheels(const mirosot_world_t *w, int32_t gs, int32_t robot, q16_t wheels[2])
@@ -136,7 +111,10 @@ void mirosot_setplay_wheels(const mirosot_world_t *w, int32_t gs, int32_t robot,
     wheels[1] = 0;
     if (robot < 0 || robot >= MIROSOT_ROBOTS || !w->frame->ours[robot].seen) return;
     mirosot_setplay_target(w, gs, robot, &t);
-    steer_round_ball(w, robot, w->sp->v[MIROSOT_SKILL_AVOID_CLEARANCE], &t);
+    keep_off_ball(w, gs, &t);
+    /* while placing, the ball is an obstacle too */
+    mirosot_motion_round_point(&w->frame->ours[robot], w->ball->x, w->ball->y,
+                               w->sp->v[MIROSOT_SKILL_AVOID_CLEARANCE], &t);
     if (t.avoid) /* the keeper too: it crosses the field at our goal kick */
         mirosot_motion_avoid(w->frame, robot, w->sp->v[MIROSOT_SKILL_AVOID_CLEARANCE], &t);
     mirosot_motion_drive(&w->sp->motion, &w->frame->ours[robot], &t, wheels);

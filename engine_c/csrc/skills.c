@@ -10,7 +10,8 @@ static const q16_t SKILL_DEFAULTS[48] = {
     MM(100), MM(4), MM(10), MM(33), MM(15), MM(6), MM(90), MM(25), MM(1200), MM(2000),
     MM(60), MM(900), MM(250), MM(250), MM(100), MM(1500), MM(1500), MM(2), MM(2000), MM(400),
     22938 /* 0.35 */, MM(1500), MM(150), MM(300), MM(360), MM(1500), MM(170), MM(1500),
-    MM(1300), MM(60), MM(250), MM(400), MM(40), MM(20), MM(30), MM(800), MM(110), MM(300),
+    MM(1300), MM(60), MM(250), MM(400), MM(20), MM(20), MM(30), MM(800), MM(110), MM(300),
+    19661 /* 0.3 */,
 };
 
 void mirosot_skill_params_resolve(const q16_t slots[48], q16_t wheel_limit,
@@ -42,23 +43,29 @@ static void set_target(mirosot_target_t *t, q16_t x, q16_t y, q16_t speed)
 /* p + k * u, saturating */
 static q16_t along(q16_t p, q16_t k, q16_t u) { return q16_add(p, q16_mul(k, u)); }
 
-void mirosot_kick_target(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t ax, q16_t ay,
-                         q16_t kick_speed, mirosot_target_t *t)
+/* The kick approach with the tolerances of the push: `align` mm off the line,
+ * `facing` rad of heading error. */
+static void kick_within(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t ax, q16_t ay,
+                        q16_t kick_speed, q16_t align, q16_t facing, mirosot_target_t *t)
 {
     const q16_t *v = w->sp->v;
-    q16_t bx = w->ball->x, by = w->ball->y, ux, uy, rx, ry, proj, lateral;
+    q16_t bx = w->ball->x, by = w->ball->y, ux, uy, rx, ry, proj, lateral, face;
     q16_t behind = v[MIROSOT_SKILL_KICK_BEHIND];
     geom_unit(q16_sub(ax, bx), q16_sub(ay, by), &ux, &uy);
     rx = q16_sub(me->x, bx);
     ry = q16_sub(me->y, by);
     proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy));
     lateral = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux)); /* along n = (uy, -ux) */
-    if (proj < 0 && q16_abs(lateral) <= v[MIROSOT_SKILL_KICK_ALIGN]) {
+    face = q16_wrap_angle(q16_sub(q16_atan2(uy, ux), me->theta));
+    if (face > Q16_HALF_PI) face = (q16_t)(face - Q16_PI); /* either face pushes */
+    else if (face < -Q16_HALF_PI) face = (q16_t)(face + Q16_PI);
+    if (proj < 0 && q16_abs(lateral) <= align && q16_abs(face) <= facing) {
         /* lined up behind the ball: drive through it; the push target stays
          * kick_through ahead of the ball so the controller does not slow down */
         q16_t through = v[MIROSOT_SKILL_KICK_THROUGH];
         set_target(t, along(bx, through, ux), along(by, through, uy), kick_speed);
         t->avoid = 0; /* pushing the ball: go through whatever contests it */
+        return;
     } else if (proj < 0) {
         set_target(t, along(bx, q16_neg(behind), ux), along(by, q16_neg(behind), uy),
                    v[MIROSOT_SKILL_APPROACH_SPEED]);
@@ -71,6 +78,14 @@ void mirosot_kick_target(const mirosot_world_t *w, const mirosot_robot_t *me, q1
         set_target(t, along(along(bx, side, uy), half, ux), along(along(by, q16_neg(side), ux), half, uy),
                    v[MIROSOT_SKILL_APPROACH_SPEED]);
     }
+    mirosot_motion_round_point(me, bx, by, behind, t); /* lining up: do not touch the ball */
+}
+
+void mirosot_kick_target(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t ax, q16_t ay,
+                         q16_t kick_speed, mirosot_target_t *t)
+{
+    kick_within(w, me, ax, ay, kick_speed, w->sp->v[MIROSOT_SKILL_KICK_ALIGN],
+                w->sp->v[MIROSOT_SKILL_KICK_HEADING], t);
 }
 
 static void shoot(const mirosot_world_t *w, const mirosot_robot_t *me, mirosot_target_t *t)
@@ -139,9 +154,11 @@ static void pass(const mirosot_world_t *w, int32_t player, const mirosot_robot_t
         return;
     }
     /* ahead of the receiver along its heading */
-    mirosot_kick_target(w, me, along(w->frame->ours[mate].x, lead, q16_cos(w->frame->ours[mate].theta)),
-                        along(w->frame->ours[mate].y, lead, q16_sin(w->frame->ours[mate].theta)),
-                        v[MIROSOT_SKILL_PASS_SPEED], t);
+    /* a pass must be accurate: half the push tolerances */
+    kick_within(w, me, along(w->frame->ours[mate].x, lead, q16_cos(w->frame->ours[mate].theta)),
+                along(w->frame->ours[mate].y, lead, q16_sin(w->frame->ours[mate].theta)),
+                v[MIROSOT_SKILL_PASS_SPEED], v[MIROSOT_SKILL_KICK_ALIGN] / 2,
+                v[MIROSOT_SKILL_KICK_HEADING] / 2, t);
 }
 
 static void intercept(const mirosot_world_t *w, const mirosot_robot_t *me, mirosot_target_t *t)
@@ -168,15 +185,40 @@ static void intercept(const mirosot_world_t *w, const mirosot_robot_t *me, miros
     set_target(t, px, py, speed);
 }
 
+/* cos / sin of the clear's turns: 0, +-35 and +-70 degrees */
+static const q16_t CLEAR_COS[5] = {Q16_ONE, 53684, 53684, 22415, 22415};
+static const q16_t CLEAR_SIN[5] = {0, 37590, -37590, 61584, -61584};
+
 static void clear(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t speed,
                   mirosot_target_t *t)
 {
-    /* away from the home goal centre through the ball: never across the mouth */
+    /* away from the home goal centre through the ball (never across the mouth),
+     * or that direction turned by +-35 / +-70 degrees while it still goes up the
+     * field: the most open of them by OFI, so the ball is not cleared into the
+     * attacker that stands on the straight line */
     q16_t ux, uy, bx = w->ball->x, by = w->ball->y, reach = w->sp->v[MIROSOT_SKILL_CLEAR_REACH];
-    q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF);
+    q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF), best_ofi = -1, ax, ay;
+    int32_t k;
     geom_unit(q16_add(bx, MIROSOT_HALF_LENGTH), by, &ux, &uy);
-    mirosot_kick_target(w, me, along(bx, reach, ux),
-                        q16_clamp(along(by, reach, uy), q16_neg(ylim), ylim), speed, t);
+    ax = along(bx, reach, ux);
+    ay = q16_clamp(along(by, reach, uy), q16_neg(ylim), ylim);
+    for (k = 0; k < 5; k++) {
+        q16_t cx = q16_sub(q16_mul(ux, CLEAR_COS[k]), q16_mul(uy, CLEAR_SIN[k]));
+        q16_t cy = q16_add(q16_mul(ux, CLEAR_SIN[k]), q16_mul(uy, CLEAR_COS[k]));
+        q16_t px, py, o;
+        if (cx < 0) continue;
+        px = along(bx, reach, cx);
+        py = q16_clamp(along(by, reach, cy), q16_neg(ylim), ylim);
+        o = mirosot_ofi(w->fp, w->frame->theirs, bx, by, px, py);
+        if (o > best_ofi) {
+            best_ofi = o;
+            ax = px;
+            ay = py;
+        }
+    }
+    /* a clear needs no precision, only a quick hit: twice the push tolerances */
+    kick_within(w, me, ax, ay, speed, 2 * w->sp->v[MIROSOT_SKILL_KICK_ALIGN],
+                2 * w->sp->v[MIROSOT_SKILL_KICK_HEADING], t);
 }
 
 static void mark(const mirosot_world_t *w, int32_t player, mirosot_target_t *t)
@@ -217,6 +259,18 @@ static void mark(const mirosot_world_t *w, int32_t player, mirosot_target_t *t)
                along(oy, frac, q16_neg(oy)), v[MIROSOT_SKILL_MARK_SPEED]);
     t->heading = q16_atan2(q16_neg(oy), q16_sub(-MIROSOT_HALF_LENGTH, ox));
     t->use_heading = 1;
+    {
+        /* a marker stays out of the penalty area (keep_out): a point inside it
+         * slides along the opponent-goal segment back to the area's front edge */
+        q16_t reach = q16_add(MIROSOT_ROBOT_HALF, MM(40));
+        q16_t edge = q16_add(q16_add(-MIROSOT_HALF_LENGTH, MIROSOT_PENALTY_AREA_DEPTH), reach);
+        q16_t run = q16_add(ox, MIROSOT_HALF_LENGTH);
+        if (t->x < edge && q16_abs(t->y) < q16_add(MIROSOT_PENALTY_AREA_HALF_WIDTH, reach)
+            && ox > edge && run > 0) {
+            t->y = q16_mul(oy, q16_div(q16_add(edge, MIROSOT_HALF_LENGTH), run));
+            t->x = edge;
+        }
+    }
 }
 
 void mirosot_skill_target(const mirosot_world_t *w, int32_t player, int32_t action,
@@ -235,14 +289,57 @@ void mirosot_skill_target(const mirosot_world_t *w, int32_t player, int32_t acti
 }
 
 /* A field player never enters our goal area (the keeper's: a second defender
- * there is a penalty kick): a target inside it, enlarged by half a robot and a
- * margin, moves out onto its front edge. */
-static void keep_out_of_goal_area(mirosot_target_t *t)
+ * there is a penalty kick), and a marker never enters our penalty area (more
+ * than three defenders there is one too; the referee counts a robot whose
+ * bounding box touches the area): a target inside the area, enlarged by half
+ * a robot and a margin (for its corners, and at the goal area for the
+ * braking distance of a robot running at it), moves out onto the front edge. */
+static void keep_out_of_area(const mirosot_robot_t *me, mirosot_target_t *t, q16_t depth,
+                             q16_t half_width, q16_t margin)
 {
-    q16_t edge = q16_add(q16_add(-MIROSOT_HALF_LENGTH, MIROSOT_GOAL_AREA_DEPTH),
-                         q16_add(MIROSOT_ROBOT_HALF, MM(15)));
-    q16_t half = q16_add(MIROSOT_GOAL_AREA_HALF_WIDTH, q16_add(MIROSOT_ROBOT_HALF, MM(15)));
-    if (t->x < edge && q16_abs(t->y) < half) t->x = edge;
+    q16_t reach = q16_add(MIROSOT_ROBOT_HALF, margin);
+    q16_t edge = q16_add(q16_add(-MIROSOT_HALF_LENGTH, depth), reach);
+    q16_t hw = q16_add(half_width, reach);
+    /* a robot already in the enlarged area leaves it first, straight up the field */
+    if ((t->x < edge && q16_abs(t->y) < hw) || (me->x < edge && q16_abs(me->y) < hw))
+        t->x = t->x > edge ? t->x : edge;
+}
+
+/* Seen robot whose bounding box (any heading) may touch our penalty area. */
+static int32_t near_penalty_area(const mirosot_robot_t *r)
+{
+    q16_t reach = q16_add(MIROSOT_ROBOT_HALF, MM(20));
+    return r->seen
+           && r->x < q16_add(q16_add(-MIROSOT_HALF_LENGTH, MIROSOT_PENALTY_AREA_DEPTH), reach)
+           && q16_abs(r->y) < q16_add(MIROSOT_PENALTY_AREA_HALF_WIDTH, reach);
+}
+
+/* Markers stay out of the penalty area; so does any player not in it while
+ * two teammates (the keeper and one more) are, or while another field player
+ * outside it is nearer the ball; a player in it with two teammates there
+ * leaves unless it is the nearer to the ball. One field player at a time is
+ * the aim: the limit is three with the keeper, and robots overshoot. */
+static void keep_out(const mirosot_world_t *w, int32_t player, mirosot_target_t *t,
+                     int32_t action)
+{
+    const mirosot_robot_t *me = &w->frame->ours[player];
+    int32_t i, inside = 0;
+    keep_out_of_area(me, t, MIROSOT_GOAL_AREA_DEPTH, MIROSOT_GOAL_AREA_HALF_WIDTH, MM(100));
+    q16_t mine = geom_dist(me->x, me->y, w->ball->x, w->ball->y);
+    int32_t nearer_out = 0, nearer_in = 0, me_in = near_penalty_area(me);
+    for (i = 0; i < MIROSOT_ROBOTS; i++) {
+        const mirosot_robot_t *o = &w->frame->ours[i];
+        int32_t in = near_penalty_area(o), nearer;
+        if (i == player) continue;
+        inside += in;
+        nearer = i > 0 && o->seen && geom_dist(o->x, o->y, w->ball->x, w->ball->y) < mine;
+        if (nearer && in) nearer_in = 1;
+        else if (nearer) nearer_out = 1;
+    }
+    if (action == MIROSOT_ACTION_MARK || (!me_in && (inside >= 2 || nearer_out))
+        || (me_in && inside >= 2 && nearer_in))
+        keep_out_of_area(me, t, MIROSOT_PENALTY_AREA_DEPTH, MIROSOT_PENALTY_AREA_HALF_WIDTH,
+                         MM(40));
 }
 
 void mirosot_skill_wheels(const mirosot_world_t *w, int32_t player, int32_t action,
@@ -253,8 +350,10 @@ void mirosot_skill_wheels(const mirosot_world_t *w, int32_t player, int32_t acti
     wheels[1] = 0;
     if (player < 1 || player >= MIROSOT_ROBOTS || !w->frame->ours[player].seen) return;
     mirosot_skill_target(w, player, action, &t);
-    keep_out_of_goal_area(&t);
-    if (t.avoid)
+    keep_out(w, player, &t, action);
+    if (t.avoid) {
         mirosot_motion_avoid(w->frame, player, w->sp->v[MIROSOT_SKILL_AVOID_CLEARANCE], &t);
+        keep_out(w, player, &t, action); /* the detour too */
+    }
     mirosot_motion_drive(&w->sp->motion, &w->frame->ours[player], &t, wheels);
 }

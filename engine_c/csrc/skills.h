@@ -7,10 +7,14 @@
  * Kicking skills (shoot, dribble, pass, clear) share one approach: with u the
  * unit vector from the ball to the skill's aim point, go to the point
  * "behind" the ball (ball - behind * u, facing u); when the robot is behind
- * the ball (its projection on u is negative) and within align of the line,
- * drive through the ball toward the aim point at the kick speed. A robot in
- * front of the ball first goes to a point beside the ball, on its own side,
- * so that it does not push the ball backwards.
+ * the ball (its projection on u is negative), within align of the line and
+ * facing along u (either face, within kick_heading), drive through the ball
+ * toward the aim point at the kick speed; otherwise it lines up first, at the
+ * behind point, turning there. A robot in front of the ball first goes to a
+ * point beside the ball, on its own side, so that it does not push the ball
+ * backwards; on the way to either point the ball is an obstacle
+ * (mirosot_motion_round_point, clearance = behind), so lining up never drags
+ * the ball sideways.
  */
 #ifndef MIROSOT_SKILLS_H
 #define MIROSOT_SKILLS_H
@@ -65,13 +69,14 @@ enum {
     MIROSOT_SKILL_SETPLAY_KICK_GAP = 29,  /* mm behind the ball of a set-play kicker; default 60 */
     MIROSOT_SKILL_KICK_THROUGH = 30,      /* mm beyond the ball of the push target; default 250 */
     MIROSOT_SKILL_BALL_DECEL = 31,        /* mm/s^2, rolling friction assumed by intercept; default 400 */
-    MIROSOT_SKILL_STUCK_FRAMES = 32,      /* frames pushing without moving before recovery; default 40 */
+    MIROSOT_SKILL_STUCK_FRAMES = 32,      /* frames pushing without moving before recovery; default 20 */
     MIROSOT_SKILL_STUCK_MOVE = 33,        /* mm a robot must move to count as moving; default 20 */
     MIROSOT_SKILL_RECOVER_FRAMES = 34,    /* frames of the recovery manoeuvre; default 30 */
     MIROSOT_SKILL_RECOVER_SPEED = 35,     /* mm/s of the recovery manoeuvre; default 800 */
     MIROSOT_SKILL_AVOID_CLEARANCE = 36,   /* mm kept from other robots on the way; default 110 */
     MIROSOT_SKILL_KEEPER_HOLD_FRAMES = 37, /* frames the keeper may stay at a ball in its area; default 300 */
-    MIROSOT_SKILL_USED = 38               /* slots 38..47 are reserved */
+    MIROSOT_SKILL_KICK_HEADING = 38,      /* rad of heading error still pushing; default 0.3 */
+    MIROSOT_SKILL_USED = 39               /* slots 39..47 are reserved */
 };
 
 typedef struct {

@@ -19,9 +19,13 @@ from engine_c.golden.frame import (
     Frame,
     mirosot_frame_sanitize,
 )
-from engine_c.golden.keeper import mirosot_keeper_wheels
+from engine_c.golden.keeper import (
+    mirosot_keeper_hold_update,
+    mirosot_keeper_release_wheels,
+    mirosot_keeper_wheels,
+)
 from engine_c.golden.motion import Stuck, mirosot_motion_limit, mirosot_stuck_apply
-from engine_c.golden.pnn import pnn_joint_state, pnn_posteriors
+from engine_c.golden.pnn import pnn_posteriors_team
 from engine_c.golden.policy import mirosot_policy_decide
 from engine_c.golden.roles import (
     Roles,
@@ -31,6 +35,7 @@ from engine_c.golden.roles import (
 )
 from engine_c.golden.setplay import mirosot_setplay_wheels
 from engine_c.golden.skills import (
+    KEEPER_HOLD_FRAMES,
     POSTURE_W,
     RECOVER_FRAMES,
     RECOVER_SPEED,
@@ -67,6 +72,7 @@ class Engine:
     posteriors: list[list[int]] = field(default_factory=lambda: [[0] * 6 for _ in range(4)])
     prev_wheel: list[list[int]] = field(default_factory=lambda: [[0, 0] for _ in range(ROBOTS)])
     stuck: list[Stuck] = field(default_factory=lambda: [Stuck() for _ in range(ROBOTS)])
+    keeper_hold: int = 0
 
 
 def mirosot_feature_params_from_tables(t: TablesView) -> FeatureParams:
@@ -94,6 +100,7 @@ def mirosot_engine_reset(e: Engine) -> None:
     mirosot_ballfilter_reset(e.ball_filter)
     mirosot_roles_reset(e.roles)
     e.last_state = GS_STOP
+    e.keeper_hold = 0
     e.actions = [0] * ROBOTS
     e.prev_wheel = [[0, 0] for _ in range(ROBOTS)]
     e.stuck = [Stuck() for _ in range(ROBOTS)]
@@ -108,8 +115,8 @@ def mirosot_engine_decide(e: Engine, f: Frame, b: Ball) -> None:
     mirosot_roles_update(e.roles, f, b, e.fp.posture_w, e.hysteresis)
     e.features = mirosot_features_all(e.fp, f, b)
     s_all = [v for feat in e.features for v in feat.s]
-    for i in range(FIELD_PLAYERS):
-        e.posteriors[i] = pnn_posteriors(t, pnn_joint_state(s_all, i)) if need_pnn else [0] * 6
+    # all four players' joint states in one pass over the samples (pnn_posteriors_team)
+    e.posteriors = pnn_posteriors_team(t, s_all) if need_pnn else [[0] * 6 for _ in range(4)]
     for i in range(FIELD_PLAYERS):
         if not e.features[i].valid:
             e.actions[i + 1] = 0
@@ -141,9 +148,14 @@ def mirosot_engine_step(e: Engine, frame: Frame) -> list[list[int]]:
     if gs == GS_PLAY:
         if mirosot_decision_due(e.roles, f.frame, e.period):
             mirosot_engine_decide(e, f, b)
-        wheels = [mirosot_keeper_wheels(w)]
+        e.keeper_hold = mirosot_keeper_hold_update(e.keeper_hold, w)
+        if e.keeper_hold >= q16_round_to_int(e.sp.v[KEEPER_HOLD_FRAMES]):
+            wheels = [mirosot_keeper_release_wheels(w)]  # the 10 s holding rule
+        else:
+            wheels = [mirosot_keeper_wheels(w)]
         wheels += [mirosot_skill_wheels(w, i, e.actions[i]) for i in range(1, ROBOTS)]
     else:
+        e.keeper_hold = 0
         wheels = [mirosot_setplay_wheels(w, gs, i) for i in range(ROBOTS)]
     v = e.sp.v
     wheels = [list(row) for row in wheels]

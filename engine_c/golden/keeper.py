@@ -17,6 +17,8 @@ from engine_c.golden.geom import (
     GOAL_AREA_DEPTH,
     GOAL_AREA_HALF_WIDTH,
     HALF_LENGTH,
+    ROBOT_HALF,
+    geom_dist,
     geom_unit,
 )
 from engine_c.golden.motion import Target, mirosot_motion_drive
@@ -68,3 +70,34 @@ def mirosot_keeper_wheels(w: World) -> tuple[int, int]:
     if not w.frame.ours[0].seen:
         return 0, 0
     return mirosot_motion_drive(w.sp.motion, w.frame.ours[0], mirosot_keeper_target(w))
+
+
+KEEPER_HOLD_REACH = 100 * 65536
+KEEPER_RELEASE_DISTANCE = 180 * 65536
+INT32_MAX = 2**31 - 1
+
+
+def mirosot_keeper_hold_update(hold: int, w: World) -> int:
+    k = w.frame.ours[0]
+    if not k.seen:
+        return hold
+    if (not ball_in_goal_area(w.ball.x, w.ball.y)
+            or geom_dist(k.x, k.y, w.ball.x, w.ball.y) > KEEPER_HOLD_REACH):
+        return 0
+    return hold + 1 if hold < INT32_MAX else hold
+
+
+def mirosot_keeper_release_wheels(w: World) -> tuple[int, int]:
+    k = w.frame.ours[0]
+    side = KEEPER_RELEASE_DISTANCE if k.y >= w.ball.y else q16_neg(KEEPER_RELEASE_DISTANCE)
+    if not k.seen:
+        return 0, 0
+    t = Target(
+        x=q16_clamp(k.x, q16_add(-HALF_LENGTH, ROBOT_HALF), 0),
+        y=q16_add(w.ball.y, side),
+        heading=Q16_HALF_PI,
+        use_heading=0,
+        speed=w.sp.v[KEEPER_SPEED],
+        avoid=0,
+    )
+    return mirosot_motion_drive(w.sp.motion, k, t)

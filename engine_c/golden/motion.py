@@ -129,6 +129,27 @@ def mirosot_motion_avoid(f: Frame, self_: int, clearance: int, t: Target) -> Non
     t.use_heading = 0
 
 
+def mirosot_motion_round_point(me: Robot, px: int, py: int, clearance: int, t: Target) -> None:
+    rho, ux, uy = geom_unit(q16_sub(t.x, me.x), q16_sub(t.y, me.y))
+    rx, ry = q16_sub(px, me.x), q16_sub(py, me.y)
+    xlim = q16_sub(HALF_LENGTH, ROBOT_HALF)
+    ylim = q16_sub(HALF_WIDTH, ROBOT_HALF)
+    if rho <= clearance:
+        return
+    proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy))
+    lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux))
+    if proj <= 0 or proj >= rho or q16_abs(lat) >= clearance:
+        return
+    side = q16_neg(2 * clearance) if lat >= 0 else 2 * clearance
+    wx = q16_clamp(q16_add(q16_add(px, q16_mul(side, uy)), q16_mul(clearance, ux)),
+                   q16_neg(xlim), xlim)
+    wy = q16_clamp(q16_add(q16_sub(py, q16_mul(side, ux)), q16_mul(clearance, uy)),
+                   q16_neg(ylim), ylim)
+    if geom_dist(wx, wy, me.x, me.y) <= c_div(clearance, 2):
+        return
+    t.x, t.y, t.use_heading = wx, wy, 0
+
+
 def mirosot_stuck_apply(s: Stuck, r: Robot, prev: list[int], frames: int, move: int,
                         recover_frames: int, recover_speed: int, wheels: list[int]) -> None:
     """Updates s and, during a recovery, overwrites wheels [left, right] in place."""

@@ -105,8 +105,7 @@ def pnn_priors(t: TablesView) -> list[int]:
     return [0 if v == 0 else (c * Q16_ONE + v // 2) // v for c in t.pnn_class_count]  # Eq 9
 
 
-def pnn_posteriors(t: TablesView, joint: list[int]) -> list[int]:
-    f, any_class = pnn_class_densities(t, joint)
+def _posteriors_from_densities(t: TablesView, f: list[int], any_class: int) -> list[int]:
     p = [_prior_loss(t, k) * f[k] for k in range(N_ACTIONS)]  # Eq 8 numerator, exact (C: 128 bits)
     total = sum(p)
     if not any_class or total == 0:
@@ -118,6 +117,39 @@ def pnn_posteriors(t: TablesView, joint: list[int]) -> list[int]:
     p = [v >> shift for v in p]
     scaled = sum(p)
     return [(v * Q16_ONE + scaled // 2) // scaled for v in p]  # Eq 8
+
+
+def pnn_posteriors(t: TablesView, joint: list[int]) -> list[int]:
+    f, any_class = pnn_class_densities(t, joint)
+    return _posteriors_from_densities(t, f, any_class)
+
+
+def _team_row_distances(s: list[int], row: list[int]) -> list[int]:
+    """d2 of each agent's joint state to one row: D[p][b] = ||s_p - w_b||^2, agent a's
+    blocks are s_a, then the others in index order (as pnn.c's team_row_distances)."""
+    w = [_unit(v) for v in row]
+    dist = [[sum((s[p * N_INPUTS + i] - w[b * N_INPUTS + i]) ** 2 for i in range(N_INPUTS))
+             for b in range(N_AGENTS)] for p in range(N_AGENTS)]  # fmt: skip
+    return [dist[a][0] + sum(dist[p][p + 1 if p < a else p] for p in range(N_AGENTS) if p != a)
+            for a in range(N_AGENTS)]  # fmt: skip
+
+
+def pnn_posteriors_team(t: TablesView, s_all: list[int]) -> list[list[int]]:
+    """pnn_posteriors(t, pnn_joint_state(s_all, a)) for a = 0..3, from one pass over the rows."""
+    sigma = t.params[PARAM_PNN_SIGMA]
+    s = [_unit(v) for v in s_all[:PNN_DIM]]
+    contributing = [t.pnn_n[k] > 0 and _prior_loss(t, k) > 0 for k in range(N_ACTIONS)]
+    d2 = {k: [_team_row_distances(s, mirosot_tables_sample_row(t, k, j)) for j in range(t.pnn_n[k])]
+          for k in range(N_ACTIONS) if contributing[k]}  # fmt: skip
+    out = []
+    for a in range(N_AGENTS):
+        d2_min = min((v[a] for rows in d2.values() for v in rows), default=0)
+        f = [0] * N_ACTIONS
+        for k, rows in d2.items():
+            total = sum(pnn_pattern(v[a], d2_min, sigma) for v in rows)  # Eq 4, Eq 5
+            f[k] = (total + len(rows) // 2) // len(rows)  # Eq 7
+        out.append(_posteriors_from_densities(t, f, int(any(contributing))))
+    return out
 
 
 def pnn_predict(post: list[int]) -> int:

@@ -5,7 +5,6 @@ from __future__ import annotations
 from engine_c.golden.fixed import (
     Q16_HALF_PI,
     Q16_ONE,
-    q16_abs,
     q16_add,
     q16_atan2,
     q16_clamp,
@@ -33,7 +32,12 @@ from engine_c.golden.geom import (
     ROBOT_HALF,
     geom_unit,
 )
-from engine_c.golden.motion import Target, mirosot_motion_avoid, mirosot_motion_drive
+from engine_c.golden.motion import (
+    Target,
+    mirosot_motion_avoid,
+    mirosot_motion_drive,
+    mirosot_motion_round_point,
+)
 from engine_c.golden.skills import AVOID_CLEARANCE, SETPLAY_KICK_GAP, SETPLAY_SPEED, World
 
 FORMATION = [
@@ -94,7 +98,7 @@ def placement(w: World, gs: int, robot: int) -> Target:
                 q16_atan2(uy, ux), speed,
             )
         if gs in (GS_FREE_BALL_US, GS_FREE_BALL_THEM):
-            return place(q16_sub(bx, q16_add(FREE_BALL_DISTANCE, mm(30))), by, 0, speed)
+            return place(q16_sub(bx, FREE_BALL_DISTANCE), by, 0, speed)
     if gs == GS_FREE_KICK_THEM and robot <= 3:
         off = mm(120) if robot == 2 else mm(-120) if robot == 3 else 0
         _, ux, uy = geom_unit(q16_sub(-HALF_LENGTH, bx), q16_neg(by))
@@ -124,34 +128,15 @@ def keep_off_ball(w: World, gs: int, t: Target) -> Target:
 def mirosot_setplay_target(w: World, gs: int, robot: int) -> Target:
     if gs < GS_KICKOFF_US or gs >= GS_COUNT:
         gs = GS_KICKOFF_THEM
-    return keep_off_ball(w, gs, placement(w, gs, robot))
-
-
-def steer_round_ball(w: World, robot: int, clearance: int, t: Target) -> None:
-    me = w.frame.ours[robot]
-    rho, ux, uy = geom_unit(q16_sub(t.x, me.x), q16_sub(t.y, me.y))
-    rx, ry = q16_sub(w.ball.x, me.x), q16_sub(w.ball.y, me.y)
-    xlim = q16_sub(HALF_LENGTH, ROBOT_HALF)
-    ylim = q16_sub(HALF_WIDTH, ROBOT_HALF)
-    if rho <= clearance:
-        return
-    proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy))
-    lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux))
-    if proj <= 0 or proj >= rho or q16_abs(lat) >= clearance:
-        return
-    side = q16_neg(2 * clearance) if lat >= 0 else 2 * clearance
-    t.x = q16_clamp(q16_add(q16_add(w.ball.x, q16_mul(side, uy)), q16_mul(clearance, ux)),
-                    q16_neg(xlim), xlim)
-    t.y = q16_clamp(q16_add(q16_sub(w.ball.y, q16_mul(side, ux)), q16_mul(clearance, uy)),
-                    q16_neg(ylim), ylim)
-    t.use_heading = 0
+    return placement(w, gs, robot)
 
 
 def mirosot_setplay_wheels(w: World, gs: int, robot: int) -> tuple[int, int]:
     if robot < 0 or robot >= ROBOTS or not w.frame.ours[robot].seen:
         return 0, 0
-    target = mirosot_setplay_target(w, gs, robot)
-    steer_round_ball(w, robot, w.sp.v[AVOID_CLEARANCE], target)
+    target = keep_off_ball(w, gs, mirosot_setplay_target(w, gs, robot))
+    mirosot_motion_round_point(w.frame.ours[robot], w.ball.x, w.ball.y, w.sp.v[AVOID_CLEARANCE],
+                               target)
     if target.avoid:
         mirosot_motion_avoid(w.frame, robot, w.sp.v[AVOID_CLEARANCE], target)
     return mirosot_motion_drive(w.sp.motion, w.frame.ours[robot], target)

@@ -7,7 +7,9 @@ from dataclasses import dataclass, field
 from engine_c.golden.features import Ball, FeatureParams, mirosot_ofi
 from engine_c.golden.fixed import (
     INT32_MAX,
+    Q16_HALF_PI,
     Q16_ONE,
+    Q16_PI,
     c_div,
     q16_abs,
     q16_add,
@@ -20,6 +22,7 @@ from engine_c.golden.fixed import (
     q16_neg,
     q16_sin,
     q16_sub,
+    q16_wrap_angle,
 )
 from engine_c.golden.frame import ROBOTS, Frame, Robot
 from engine_c.golden.geom import (
@@ -28,6 +31,8 @@ from engine_c.golden.geom import (
     GOAL_HALF_WIDTH,
     HALF_LENGTH,
     HALF_WIDTH,
+    PENALTY_AREA_DEPTH,
+    PENALTY_AREA_HALF_WIDTH,
     ROBOT_HALF,
     geom_dist,
     geom_unit,
@@ -37,6 +42,7 @@ from engine_c.golden.motion import (
     Target,
     mirosot_motion_avoid,
     mirosot_motion_drive,
+    mirosot_motion_round_point,
 )
 
 ACTION_NONE, SHOOT, DRIBBLE, PASS, INTERCEPT, CLEAR, MARK = range(7)
@@ -49,9 +55,9 @@ ACTION_NONE, SHOOT, DRIBBLE, PASS, INTERCEPT, CLEAR, MARK = range(7)
     CLEAR_SPEED, CLEAR_REACH, MARK_FRACTION, MARK_SPEED, MARK_TAKEN, KEEPER_ARC_BACK,
     KEEPER_ARC_RADIUS, KEEPER_SPEED, KEEPER_Y_LIMIT, KEEPER_CLEAR_SPEED, SETPLAY_SPEED,
     SETPLAY_KICK_GAP, KICK_THROUGH, BALL_DECEL, STUCK_FRAMES, STUCK_MOVE, RECOVER_FRAMES,
-    RECOVER_SPEED, AVOID_CLEARANCE, KEEPER_HOLD_FRAMES,
-) = range(38)  # fmt: skip
-SKILL_USED = 38
+    RECOVER_SPEED, AVOID_CLEARANCE, KEEPER_HOLD_FRAMES, KICK_HEADING,
+) = range(39)  # fmt: skip
+SKILL_USED = 39
 
 SLOT_NAMES = (
     "posture_w", "motion_k_rho", "motion_k_alpha", "motion_half_base", "motion_arrive",
@@ -61,14 +67,15 @@ SLOT_NAMES = (
     "mark_fraction", "mark_speed", "mark_taken", "keeper_arc_back", "keeper_arc_radius",
     "keeper_speed", "keeper_y_limit", "keeper_clear_speed", "setplay_speed", "setplay_kick_gap",
     "kick_through", "ball_decel", "stuck_frames", "stuck_move", "recover_frames",
-    "recover_speed", "avoid_clearance", "keeper_hold_frames",
+    "recover_speed", "avoid_clearance", "keeper_hold_frames", "kick_heading",
 )  # fmt: skip
 
 _DEFAULT_VALUES = (
     100, 4, 10, 33, 15, 6, 90, 25, 1200, 2000, 60, 900, 250, 250, 100, 1500, 1500, 2, 2000, 400,
-    None, 1500, 150, 300, 360, 1500, 170, 1500, 1300, 60, 250, 400, 40, 20, 30, 800, 110, 300,
+    None, 1500, 150, 300, 360, 1500, 170, 1500, 1300, 60, 250, 400, 20, 20, 30, 800, 110, 300,
 )  # fmt: skip
-SKILL_DEFAULTS = [22938 if v is None else v * 65536 for v in _DEFAULT_VALUES] + [0] * 10
+SKILL_DEFAULTS = ([22938 if v is None else v * 65536 for v in _DEFAULT_VALUES]
+                  + [19661] + [0] * 9)  # kick_heading 0.3 rad
 
 
 @dataclass
@@ -109,7 +116,8 @@ def along(p: int, k: int, u: int) -> int:
     return q16_add(p, q16_mul(k, u))
 
 
-def mirosot_kick_target(w: World, me: Robot, ax: int, ay: int, kick_speed: int) -> Target:
+def kick_within(w: World, me: Robot, ax: int, ay: int, kick_speed: int, align: int,
+                facing: int) -> Target:
     v = w.sp.v
     bx, by = w.ball.x, w.ball.y
     behind = v[KICK_BEHIND]
@@ -117,7 +125,12 @@ def mirosot_kick_target(w: World, me: Robot, ax: int, ay: int, kick_speed: int) 
     rx, ry = q16_sub(me.x, bx), q16_sub(me.y, by)
     proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy))
     lateral = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux))
-    if proj < 0 and q16_abs(lateral) <= v[KICK_ALIGN]:
+    face = q16_wrap_angle(q16_sub(q16_atan2(uy, ux), me.theta))
+    if face > Q16_HALF_PI:
+        face = face - Q16_PI
+    elif face < -Q16_HALF_PI:
+        face = face + Q16_PI
+    if proj < 0 and q16_abs(lateral) <= align and q16_abs(face) <= facing:
         through = v[KICK_THROUGH]
         t = set_target(along(bx, through, ux), along(by, through, uy), kick_speed)
         t.avoid = 0  # pushing the ball: go through whatever contests it
@@ -128,14 +141,20 @@ def mirosot_kick_target(w: World, me: Robot, ax: int, ay: int, kick_speed: int) 
         )
         t.heading = q16_atan2(uy, ux)
         t.use_heading = 1
-        return t
-    side = q16_neg(behind) if lateral < 0 else behind
-    half = q16_neg(c_div(behind, 2))  # C / truncates toward zero
-    return set_target(
-        along(along(bx, side, uy), half, ux),
-        along(along(by, q16_neg(side), ux), half, uy),
-        v[APPROACH_SPEED],
-    )
+    else:
+        side = q16_neg(behind) if lateral < 0 else behind
+        half = q16_neg(c_div(behind, 2))  # C / truncates toward zero
+        t = set_target(
+            along(along(bx, side, uy), half, ux),
+            along(along(by, q16_neg(side), ux), half, uy),
+            v[APPROACH_SPEED],
+        )
+    mirosot_motion_round_point(me, bx, by, behind, t)
+    return t
+
+
+def mirosot_kick_target(w: World, me: Robot, ax: int, ay: int, kick_speed: int) -> Target:
+    return kick_within(w, me, ax, ay, kick_speed, w.sp.v[KICK_ALIGN], w.sp.v[KICK_HEADING])
 
 
 def shoot(w: World, me: Robot) -> Target:
@@ -178,9 +197,9 @@ def pass_(w: World, player: int, me: Robot) -> Target:
     if mate < 0:
         return shoot(w, me)
     m = w.frame.ours[mate]
-    return mirosot_kick_target(
+    return kick_within(  # a pass must be accurate: half the push tolerances
         w, me, along(m.x, lead, q16_cos(m.theta)), along(m.y, lead, q16_sin(m.theta)),
-        v[PASS_SPEED],
+        v[PASS_SPEED], c_div(v[KICK_ALIGN], 2), c_div(v[KICK_HEADING], 2),
     )
 
 
@@ -206,14 +225,29 @@ def intercept(w: World, me: Robot) -> Target:
     return set_target(px, py, speed)
 
 
+CLEAR_COS = (Q16_ONE, 53684, 53684, 22415, 22415)  # 0, +-35, +-70 degrees
+CLEAR_SIN = (0, 37590, -37590, 61584, -61584)
+
+
 def clear(w: World, me: Robot, speed: int) -> Target:
     bx, by = w.ball.x, w.ball.y
     reach = w.sp.v[CLEAR_REACH]
     ylim = q16_sub(HALF_WIDTH, ROBOT_HALF)
     _, ux, uy = geom_unit(q16_add(bx, HALF_LENGTH), by)
-    return mirosot_kick_target(
-        w, me, along(bx, reach, ux), q16_clamp(along(by, reach, uy), q16_neg(ylim), ylim), speed
-    )
+    ax = along(bx, reach, ux)
+    ay = q16_clamp(along(by, reach, uy), q16_neg(ylim), ylim)
+    best_ofi = -1
+    for c, s in zip(CLEAR_COS, CLEAR_SIN, strict=True):
+        cx = q16_sub(q16_mul(ux, c), q16_mul(uy, s))
+        cy = q16_add(q16_mul(ux, s), q16_mul(uy, c))
+        if cx < 0:
+            continue
+        px = along(bx, reach, cx)
+        py = q16_clamp(along(by, reach, cy), q16_neg(ylim), ylim)
+        o = mirosot_ofi(w.fp, w.frame.theirs, bx, by, px, py)
+        if o > best_ofi:
+            best_ofi, ax, ay = o, px, py
+    return kick_within(w, me, ax, ay, speed, 2 * w.sp.v[KICK_ALIGN], 2 * w.sp.v[KICK_HEADING])
 
 
 def mark(w: World, player: int) -> Target:
@@ -243,6 +277,13 @@ def mark(w: World, player: int) -> Target:
     )
     t.heading = q16_atan2(q16_neg(oy), q16_sub(-HALF_LENGTH, ox))
     t.use_heading = 1
+    reach = q16_add(ROBOT_HALF, 40 * 65536)
+    edge = q16_add(q16_add(-HALF_LENGTH, PENALTY_AREA_DEPTH), reach)
+    run = q16_add(ox, HALF_LENGTH)
+    if (t.x < edge and q16_abs(t.y) < q16_add(PENALTY_AREA_HALF_WIDTH, reach) and ox > edge
+            and run > 0):
+        t.y = q16_mul(oy, q16_div(q16_add(edge, HALF_LENGTH), run))
+        t.x = edge
     return t
 
 
@@ -263,19 +304,47 @@ def mirosot_skill_target(w: World, player: int, action: int) -> Target:
     return set_target(me.x, me.y, 0)
 
 
-def keep_out_of_goal_area(t: Target) -> None:
-    margin = 15 * 65536
-    edge = q16_add(q16_add(-HALF_LENGTH, GOAL_AREA_DEPTH), q16_add(ROBOT_HALF, margin))
-    half = q16_add(GOAL_AREA_HALF_WIDTH, q16_add(ROBOT_HALF, margin))
-    if t.x < edge and q16_abs(t.y) < half:
-        t.x = edge
+def keep_out_of_area(me: Robot, t: Target, depth: int, half_width: int, margin: int) -> None:
+    reach = q16_add(ROBOT_HALF, margin)
+    edge = q16_add(q16_add(-HALF_LENGTH, depth), reach)
+    hw = q16_add(half_width, reach)
+    if (t.x < edge and q16_abs(t.y) < hw) or (me.x < edge and q16_abs(me.y) < hw):
+        t.x = max(t.x, edge)
+
+
+def near_penalty_area(r: Robot) -> bool:
+    reach = q16_add(ROBOT_HALF, 20 * 65536)
+    return bool(r.seen) and r.x < q16_add(q16_add(-HALF_LENGTH, PENALTY_AREA_DEPTH), reach) \
+        and q16_abs(r.y) < q16_add(PENALTY_AREA_HALF_WIDTH, reach)
+
+
+def keep_out(w: World, player: int, t: Target, action: int) -> None:
+    me = w.frame.ours[player]
+    keep_out_of_area(me, t, GOAL_AREA_DEPTH, GOAL_AREA_HALF_WIDTH, 100 * 65536)
+    mine = geom_dist(me.x, me.y, w.ball.x, w.ball.y)
+    inside, nearer_out, nearer_in, me_in = 0, False, False, near_penalty_area(me)
+    for i in range(ROBOTS):
+        o = w.frame.ours[i]
+        if i == player:
+            continue
+        is_in = near_penalty_area(o)
+        inside += is_in
+        nearer = i > 0 and bool(o.seen) and geom_dist(o.x, o.y, w.ball.x, w.ball.y) < mine
+        if nearer and is_in:
+            nearer_in = True
+        elif nearer:
+            nearer_out = True
+    if (action == MARK or (not me_in and (inside >= 2 or nearer_out))
+            or (me_in and inside >= 2 and nearer_in)):
+        keep_out_of_area(me, t, PENALTY_AREA_DEPTH, PENALTY_AREA_HALF_WIDTH, 40 * 65536)
 
 
 def mirosot_skill_wheels(w: World, player: int, action: int) -> tuple[int, int]:
     if player < 1 or player >= ROBOTS or not w.frame.ours[player].seen:
         return 0, 0
     t = mirosot_skill_target(w, player, action)
-    keep_out_of_goal_area(t)
+    keep_out(w, player, t, action)
     if t.avoid:
         mirosot_motion_avoid(w.frame, player, w.sp.v[AVOID_CLEARANCE], t)
+        keep_out(w, player, t, action)
     return mirosot_motion_drive(w.sp.motion, w.frame.ours[player], t)
