@@ -55,6 +55,17 @@ def _bench_module() -> Any:
     return mod
 
 
+def compact_tables() -> bytes:
+    """The compact form: the default rule base's greedy consequents and parameters only
+    (no q values, no PNN), the smallest table that plays."""
+    import engine_c
+    from engine_c.tables import build_tables, read_tables
+
+    base = read_tables(engine_c.default_tables())
+    return build_tables(base.consequents, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c,
+                        params=base.params)
+
+
 def full_tables(seed: int = 7, rule_prune: float | None = None) -> bytes:
     """The full form: the default rule base plus joint q values for 3 teammates and a full
     PNN (64 samples per class); rule_prune None keeps the table default (0.001)."""
@@ -339,7 +350,7 @@ def run(quick: bool = False) -> dict[str, Any]:
     }
     noop = mod.lib.bench_noop
     result["noop_call_us"] = _pct(_time_calls(noop, 20000), 50)
-    configs = [("compact", engine_c.default_tables()), ("full", full_tables()),
+    configs = [("compact", compact_tables()), ("full", full_tables()),
                ("full_prune_0.01", full_tables(rule_prune=0.01))]
     for name, data in configs:
         c = _CSide(mod, data, frames)

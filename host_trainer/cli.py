@@ -128,7 +128,10 @@ def _report(args: argparse.Namespace) -> int:
     from host_trainer.evaluate import table1
 
     result = json.loads((path.parent / "eval.json").read_text())
-    Console().print(table1(result, title=f"Table 1 of {args.run} (C engine as on site)"))
+    console = Console()
+    if not console.is_terminal:  # a pipe or a log: do not squeeze the table to 80 columns
+        console = Console(width=120)
+    console.print(table1(result, title=f"Table 1 of {args.run} (C engine as on site)"))
     print(f"report written to {path} (open {path.parent / 'report.html'} in a browser)")
     return 0
 
