@@ -12,6 +12,7 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from engine_c import Engine, default_tables
@@ -120,9 +121,16 @@ def test_lockstep_match_is_deterministic(tmp_path: Path) -> None:
     first = play(tmp_path, "a", seconds=3.0, seed=11)
     second = play(tmp_path, "b", seconds=3.0, seed=11)
     assert first.result.trajectory_sha256 == second.result.trajectory_sha256
-    outputs = [[rec.payload for rec in read_log(m.log).records if rec.kind is RecordKind.OUTPUT
-                and not radio.Decoder().feed(rec.payload)[0].stop_all] for m in (first, second)]
-    assert outputs[0] == outputs[1], "the engine packets are the same bytes"
+    # The engine's commands must be identical. The sequence number is the link's counter:
+    # it also counts fail-safe stops, whose number depends on wall-clock timing (a stop
+    # before the first frame arrives), so it is left out of the comparison.
+    def engine_commands(log: Path) -> list[tuple[int, list[list[int]]]]:
+        packets = [radio.Decoder().feed(rec.payload)[0] for rec in read_log(log).records
+                   if rec.kind is RecordKind.OUTPUT]
+        return [(p.flags, np.asarray(p.wheels).tolist()) for p in packets if not p.stop_all]
+
+    outputs = [engine_commands(m.log) for m in (first, second)]
+    assert outputs[0] and outputs[0] == outputs[1], "the engine sends the same commands"
     other = play(tmp_path, "c", seconds=3.0, seed=12)
     assert other.result.trajectory_sha256 != first.result.trajectory_sha256
 
