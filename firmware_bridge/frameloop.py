@@ -96,9 +96,7 @@ class UdpVisionSource:
 
     def wait(self, timeout: float) -> bool:
         """Block until a datagram is waiting or ``timeout`` s passed; True if one is."""
-        # VisionReceiver keeps its socket private; select needs only its descriptor.
-        sock = self.receiver._sock  # noqa: SLF001
-        ready, _, _ = select.select([sock], [], [], max(0.0, timeout))
+        ready, _, _ = select.select([self.receiver], [], [], max(0.0, timeout))
         return bool(ready)
 
     def latest(self) -> VisionPacket | None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import enum
 import socket
 
-from firmware_bridge.vision_udp import parse_udp_address
+from firmware_bridge.vision_udp import bind_udp, parse_udp_address, udp_address
 
 DEFAULT_ADDRESS = "udp://127.0.0.1:10007"
 MAX_COMMAND_BYTES = 64
@@ -106,20 +106,12 @@ class RefereeReceiver:
     """Non-blocking UDP socket for referee datagrams from scripts."""
 
     def __init__(self, address: str = DEFAULT_ADDRESS) -> None:
-        host, port = parse_udp_address(address)
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        try:
-            self._sock.bind((host, port))
-        except OSError:
-            self._sock.close()
-            raise
-        self._sock.setblocking(False)
+        self._sock = bind_udp(address)
         self.bad = 0
 
     @property
     def address(self) -> str:
-        host, port = self._sock.getsockname()[:2]
-        return f"udp://{host}:{port}"
+        return udp_address(self._sock)
 
     def poll(self, limit: int = 100) -> list[RefereeCommand]:
         """Every command waiting, in arrival order; bad datagrams counted in ``bad``."""

@@ -202,6 +202,25 @@ def parse_udp_address(address: str) -> tuple[str, int]:
     return parts.hostname, port
 
 
+def bind_udp(address: str) -> socket.socket:
+    """A non-blocking UDP socket bound to ``udp://HOST:PORT`` (closed again if bind fails)."""
+    host, port = parse_udp_address(address)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind((host, port))
+    except OSError:
+        sock.close()
+        raise
+    sock.setblocking(False)
+    return sock
+
+
+def udp_address(sock: socket.socket) -> str:
+    """The ``udp://HOST:PORT`` a bound socket listens on (the real port when bound to 0)."""
+    host, port = sock.getsockname()[:2]
+    return f"udp://{host}:{port}"
+
+
 @dataclass
 class VisionStats:
     received: int = 0
@@ -233,14 +252,7 @@ class VisionReceiver:
         restart_gap: int = DEFAULT_RESTART_GAP,
         clock: Callable[[], float] = time.monotonic,
     ) -> None:
-        host, port = parse_udp_address(address)
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        try:
-            self._sock.bind((host, port))
-        except OSError:
-            self._sock.close()
-            raise
-        self._sock.setblocking(False)
+        self._sock = bind_udp(address)
         self.restart_gap = restart_gap
         self._clock = clock
         self.stats = VisionStats()
@@ -249,8 +261,11 @@ class VisionReceiver:
 
     @property
     def address(self) -> str:
-        host, port = self._sock.getsockname()[:2]
-        return f"udp://{host}:{port}"
+        return udp_address(self._sock)
+
+    def fileno(self) -> int:
+        """The socket's descriptor, for select() in a frame loop."""
+        return self._sock.fileno()
 
     def _is_fresh(self, frame: int, reference: int | None) -> bool:
         return reference is None or frame > reference or reference - frame >= self.restart_gap
