@@ -127,6 +127,26 @@ static int64_t prior_loss(const mirosot_tables_t *t, int k)
     return (int64_t)t->pnn_class_count[k] * (l < 0 ? 0 : (l > MIROSOT_PNN_LOSS_MAX ? MIROSOT_PNN_LOSS_MAX : l));
 }
 
+/* Pass 2 of the pattern layer: Eq 4 relative to the nearest sample, Eq 5 sums, Eq 7 means.
+ * d2[used * stride] are the squared distances of pass 1, in class and sample order. */
+static void class_means(const mirosot_tables_t *t, const int64_t *d2, int32_t stride,
+                        int64_t d2_min, int64_t den, q30_t *f)
+{
+    int32_t used = 0;
+    for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
+        const int32_t n = (int32_t)t->pnn_n[k];
+        f[k] = 0;
+        if (n == 0 || prior_loss(t, k) == 0) {
+            continue;
+        }
+        int64_t sum = 0; /* <= 64 * 2^30 */
+        for (int32_t j = 0; j < n && used < MAX_SAMPLES; j++) {
+            sum += pattern_den(d2[used++ * stride], d2_min, den); /* Eq 4, Eq 5 */
+        }
+        f[k] = (q30_t)((sum + n / 2) / n); /* Eq 7: the 1/n_K mean, half up */
+    }
+}
+
 int32_t pnn_class_densities(const mirosot_tables_t *t, const q16_t *joint, q30_t *f)
 {
     const int64_t den = two_sigma_sq(t->params[MIROSOT_PARAM_PNN_SIGMA]);
@@ -152,20 +172,7 @@ int32_t pnn_class_densities(const mirosot_tables_t *t, const q16_t *joint, q30_t
         }
         any |= contributes;
     }
-    /* pass 2: Eq 4 relative to the nearest sample, Eq 5 sums, Eq 7 means */
-    used = 0;
-    for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
-        const int32_t n = (int32_t)t->pnn_n[k];
-        f[k] = 0;
-        if (n == 0 || prior_loss(t, k) == 0) {
-            continue;
-        }
-        int64_t sum = 0; /* <= 64 * 2^30 */
-        for (int32_t j = 0; j < n && used < MAX_SAMPLES; j++) {
-            sum += pattern_den(d2[used++], d2_min, den); /* Eq 4, Eq 5 */
-        }
-        f[k] = (q30_t)((sum + n / 2) / n); /* Eq 7: the 1/n_K mean, half up */
-    }
+    class_means(t, d2, 1, d2_min, den, f); /* pass 2 */
     return any;
 }
 
@@ -350,19 +357,7 @@ void pnn_posteriors_team(const mirosot_tables_t *t, const q16_t *s_all, q16_t *p
     /* pass 2, per agent: Eq 4 relative to its nearest sample, Eq 5, Eq 7, then Eq 8 */
     for (int a = 0; a < MIROSOT_N_AGENTS; a++) {
         q30_t f[MIROSOT_N_ACTIONS];
-        used = 0;
-        for (int k = 0; k < MIROSOT_N_ACTIONS; k++) {
-            const int32_t n = (int32_t)t->pnn_n[k];
-            f[k] = 0;
-            if (n == 0 || prior_loss(t, k) == 0) {
-                continue;
-            }
-            int64_t sum = 0;
-            for (int32_t j = 0; j < n && used < MAX_SAMPLES; j++) {
-                sum += pattern_den(d2[used++][a], d2_min[a], den); /* Eq 4, Eq 5 */
-            }
-            f[k] = (q30_t)((sum + n / 2) / n); /* Eq 7 */
-        }
+        class_means(t, &d2[0][a], MIROSOT_N_AGENTS, d2_min[a], den, f);
         posteriors_from_densities(t, any, f, &post[a * MIROSOT_N_ACTIONS]);
     }
 }

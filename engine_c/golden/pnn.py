@@ -86,6 +86,15 @@ def _prior_loss(t: TablesView, k: int) -> int:
     return t.pnn_class_count[k] * q16_clamp(t.pnn_loss[k], 0, PNN_LOSS_MAX)
 
 
+def _class_means(d2: dict[int, list[int]], d2_min: int, sigma: int) -> list[int]:
+    """Pass 2 (pnn.c's class_means): Eq 4 relative to the nearest sample, Eq 5, Eq 7."""
+    f = [0] * N_ACTIONS
+    for k, row in d2.items():
+        total = sum(pnn_pattern(v, d2_min, sigma) for v in row)  # Eq 4, Eq 5
+        f[k] = (total + len(row) // 2) // len(row)  # Eq 7
+    return f
+
+
 def pnn_class_densities(t: TablesView, joint: list[int]) -> tuple[list[int], int]:
     """(f_K Q30, whether some class contributes)."""
     sigma = t.params[PARAM_PNN_SIGMA]
@@ -93,11 +102,7 @@ def pnn_class_densities(t: TablesView, joint: list[int]) -> tuple[list[int], int
     d2 = {k: [pnn_sq_distance(joint, mirosot_tables_sample_row(t, k, j), PNN_DIM)
               for j in range(t.pnn_n[k])] for k in range(N_ACTIONS) if contributing[k]}  # fmt: skip
     d2_min = min((v for row in d2.values() for v in row), default=0)
-    f = [0] * N_ACTIONS
-    for k, row in d2.items():
-        total = sum(pnn_pattern(v, d2_min, sigma) for v in row)  # Eq 4, Eq 5
-        f[k] = (total + len(row) // 2) // len(row)  # Eq 7
-    return f, int(any(contributing))
+    return _class_means(d2, d2_min, sigma), int(any(contributing))
 
 
 def pnn_priors(t: TablesView) -> list[int]:
@@ -143,11 +148,9 @@ def pnn_posteriors_team(t: TablesView, s_all: list[int]) -> list[list[int]]:
           for k in range(N_ACTIONS) if contributing[k]}  # fmt: skip
     out = []
     for a in range(N_AGENTS):
-        d2_min = min((v[a] for rows in d2.values() for v in rows), default=0)
-        f = [0] * N_ACTIONS
-        for k, rows in d2.items():
-            total = sum(pnn_pattern(v[a], d2_min, sigma) for v in rows)  # Eq 4, Eq 5
-            f[k] = (total + len(rows) // 2) // len(rows)  # Eq 7
+        mine = {k: [v[a] for v in rows] for k, rows in d2.items()}
+        d2_min = min((v for row in mine.values() for v in row), default=0)
+        f = _class_means(mine, d2_min, sigma)
         out.append(_posteriors_from_densities(t, f, int(any(contributing))))
     return out
 
