@@ -136,6 +136,15 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _record(out: Any, name: str, result: dict[str, Any], markdown_text: str) -> None:
+    """A benchmark's record for benchmarks/: NAME.json (the result) and NAME.md (its page)."""
+    import json
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{name}.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
+    (out / f"{name}.md").write_text(markdown_text)
+
+
 # --- bench skills (host_trainer/scenarios.py) ---------------------------------------------
 
 def _register_bench_skills(bench: Any) -> None:
@@ -164,10 +173,7 @@ def _bench_skills(args: argparse.Namespace) -> int:
         print(f"mirosot bench skills: {err}", file=sys.stderr)
         return 2
     if args.record:
-        out = Path(args.record)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "skills.json").write_text(json.dumps(report, indent=1, sort_keys=True) + "\n")
-        (out / "skills.md").write_text(suite_markdown(report))
+        _record(Path(args.record), "skills", report, suite_markdown(report))
     print(json.dumps(report, sort_keys=True) if args.json else suite_markdown(report))
     return 0
 
@@ -197,10 +203,7 @@ def _bench_train(args: argparse.Namespace) -> int:
         print(f"mirosot bench train: {err}", file=sys.stderr)
         return 2
     if args.record:
-        out = Path(args.record)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "train.json").write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
-        (out / "train.md").write_text(markdown(result))
+        _record(Path(args.record), "train", result, markdown(result))
     if args.json:
         print(json.dumps(result, sort_keys=True))
     else:
