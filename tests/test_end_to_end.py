@@ -140,8 +140,10 @@ def test_vision_stopping_stops_robots_within_the_timeout(tmp_path: Path) -> None
     m = play(tmp_path, "blind", seconds=2.0, seed=5, vision_gap=(1.0, 0.4))
     after = m.result.vision_gap_stop_after_s
     assert after is not None, "a STOP_ALL packet reached the robots during the gap"
-    # The stop leaves at the timeout itself; the slack is scheduling on a shared machine.
-    assert 0.09 <= after <= 0.1 + 0.1, after
+    # The stop leaves at the timeout itself; the slack is scheduling on a shared machine
+    # (wall clock here; test_watchdog checks the 100 ms to the millisecond on a fake clock).
+    # It must still come well inside the 0.4 s gap.
+    assert 0.09 <= after <= 0.3, after
     assert m.result.vision_gap_engine_packets == 0, "no engine command while blind"
     assert m.loop.watchdog.trips >= 1
     assert verify(m.log, default_tables()).identical
