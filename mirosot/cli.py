@@ -2,7 +2,8 @@
 
 Each project package that has a ``cli`` module contributes its own verbs:
 ``register(commands, bench)`` adds sub-parsers to the top-level verbs and to
-``mirosot bench``. Every parser sets ``func`` (called with the parsed
+``mirosot bench``; ``mirosot bench all`` (mirosot/bench_all.py) then runs every
+bench verb so registered. Every parser sets ``func`` (called with the parsed
 arguments, returning an exit code). Handlers import their heavy modules
 lazily so that ``mirosot --help`` stays fast.
 """
@@ -12,6 +13,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+
+from mirosot import bench_all
 
 # Order fixes the order of verbs in --help. A package that is absent (for
 # instance host_trainer on a match computer) simply contributes nothing.
@@ -33,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
                 continue
             raise
         module.register(commands, bench)
+    bench_all.register(bench, dict(bench.choices))  # last: it runs the benches registered above
     return parser
 
 
