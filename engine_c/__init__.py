@@ -256,9 +256,12 @@ class Engine(_EngineBase):
                                  theirs: np.ndarray, actions: np.ndarray,
                                  game_state: np.ndarray | None = None,
                                  prev: np.ndarray | None = None,
-                                 out: np.ndarray | None = None) -> np.ndarray:
+                                 out: np.ndarray | None = None,
+                                 stuck: np.ndarray | None = None) -> np.ndarray:
         """int32 arrays as batch_features_q16 plus actions (B,5), game_state (B,) or None,
-        prev (B,5,2) int mm/s or None -> wheels (B,5,2) int32 mm/s."""
+        prev (B,5,2) int mm/s or None -> wheels (B,5,2) int32 mm/s. stuck: None, or the
+        stuck detector's state (B,5,5) int32 C-contiguous (zeros = fresh; csrc/batch.h),
+        updated in place."""
         arrs = [_c_int32(a, s, n) for a, s, n in
                 ((ball, (3,), "ball"), (ball_v, (2,), "ball_v"), (ours, (5, 4), "ours"),
                  (theirs, (5, 4), "theirs"), (actions, (5,), "actions"))]
@@ -271,19 +274,26 @@ class Engine(_EngineBase):
         if out is None:
             out = np.empty((n, 5, 2), dtype=np.int32)
         _check_out(out, (n, 5, 2))
+        if stuck is not None and (stuck.dtype != np.int32 or stuck.shape != (n, 5, 5)
+                                  or not stuck.flags.c_contiguous):
+            raise ValueError(f"stuck must be a C-contiguous int32 array of shape {(n, 5, 5)}")
         null = self._ffi.NULL
-        rc = self._lib.mirosot_batch_skill_commands(
+        rc = self._lib.mirosot_batch_skill_commands_stuck(
             self._engine, n, *(self._ptr("int32_t *", a) for a in arrs),
             null if gs is None else self._ptr("int32_t *", gs),
-            null if pv is None else self._ptr("int32_t *", pv), self._ptr("int32_t *", out))
+            null if pv is None else self._ptr("int32_t *", pv),
+            null if stuck is None else self._ptr("int32_t *", stuck),
+            self._ptr("int32_t *", out))
         if rc != 0:
             raise ValueError("mirosot_batch_skill_commands refused its arguments")
         return out
 
     def batch_skill_commands(self, ball: Any, ball_v: Any, ours: Any, theirs: Any, actions: Any,
-                             game_state: Any = None, prev: Any = None) -> np.ndarray:
+                             game_state: Any = None, prev: Any = None,
+                             stuck: np.ndarray | None = None) -> np.ndarray:
         """Floats as batch_features, actions (B,5) ints, game_state (B,) codes or None,
-        prev (B,5,2) mm/s or None -> wheels (B,5,2) int32 mm/s."""
+        prev (B,5,2) mm/s or None -> wheels (B,5,2) int32 mm/s. stuck: None or the
+        stuck detector's (B,5,5) int32 state, updated in place (batch_skill_commands_q16)."""
         act = np.asarray(actions)
         return self.batch_skill_commands_q16(
             _quantize_ball(_rows(ball, (3,), "ball")).astype(np.int32),
@@ -294,7 +304,7 @@ class Engine(_EngineBase):
             None if game_state is None else np.array(
                 [game_state_code(g) for g in np.asarray(game_state).reshape(-1)], dtype=np.int32),
             None if prev is None else np.clip(np.asarray(prev), _INT32_MIN, _INT32_MAX).astype(
-                np.int32))
+                np.int32), stuck=stuck)
 
 
 def _host_quantizer(frame_address: int) -> tuple[Any, Any, Any] | None:
@@ -405,7 +415,8 @@ class GoldenEngine(_EngineBase):
     def batch_skill_commands_q16(self, ball: np.ndarray, ball_v: np.ndarray, ours: np.ndarray,
                                  theirs: np.ndarray, actions: np.ndarray,
                                  game_state: np.ndarray | None = None,
-                                 prev: np.ndarray | None = None) -> np.ndarray:
+                                 prev: np.ndarray | None = None,
+                                 stuck: np.ndarray | None = None) -> np.ndarray:
         from engine_c.golden.batch import mirosot_batch_skill_commands
 
         arrs = [_c_int32(a, s, n) for a, s, n in
@@ -414,8 +425,12 @@ class GoldenEngine(_EngineBase):
         _batch_size(arrs)
         gs = None if game_state is None else _c_int32(game_state, (), "game_state")
         pv = None if prev is None else _c_int32(prev, (5, 2), "prev")
-        return np.array(mirosot_batch_skill_commands(self.engine, *arrs, gs, pv),
-                        dtype=np.int32).reshape(-1, 5, 2)
+        rows = None if stuck is None else _c_int32(stuck, (5, 5), "stuck").tolist()
+        out = np.array(mirosot_batch_skill_commands(self.engine, *arrs, gs, pv, rows),
+                       dtype=np.int32).reshape(-1, 5, 2)
+        if stuck is not None:
+            stuck[...] = np.array(rows, dtype=np.int32).reshape(stuck.shape)
+        return out
 
     @property
     def last_features(self) -> np.ndarray:

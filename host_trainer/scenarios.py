@@ -4,11 +4,13 @@ Each scenario places the world in play, gives one field player (robot 1, the *ag
 one skill action for the whole episode, and drives our five robots through the C
 engine's batch skill entry point exactly as a training rollout does
 (`host_trainer.rollout`: noisy vision with latency, the true ball velocity, the
-acceleration limit relative to the previous command). Our keeper is the engine's; our
-other field players get action 0 (stand still). Every `DECISION_FRAMES` frames the
-interval closes and `host_trainer.success.EpisodeState.judge` says whether the episode
-has succeeded -- the same definitions the trainer uses for the paper's success rates
-(Eq 31), so a number here means what it means in training.
+acceleration limit relative to the previous command), with the engine's stuck detector
+(the batch entry point's `stuck` state, as the single-step engine in matches). Our
+keeper is the engine's; our other field players get action 0 (stand still). Every
+`DECISION_FRAMES` frames the interval closes and
+`host_trainer.success.EpisodeState.judge` says whether the episode has succeeded --
+the same definitions the trainer uses for the paper's success rates (Eq 31), so a
+number here means what it means in training.
 
 Scenarios (positions in our frame, own goal at -x; all drawn from one seed):
 
@@ -24,8 +26,11 @@ Scenarios (positions in our frame, own goal at -x; all drawn from one seed):
   mm from the ball on its far side (the only active opponent), the agent a defender
   150..350 mm from the ball on its goal side (within 60 degrees of the ball-to-goal
   line, random heading);
-  success = clear criterion (ball in our half at the start, agent touched it, ball in
-  the opponent half now).
+  success = clear criterion (issue 4's definition: ball in our half at the start, agent
+  touched it, never across our goal mouth, no goal against; the ball in the opponent half
+  now, or on a wing beside our penalty area >= 200 mm further up the field).
+- ``clear_half``: the same worlds judged by the old, stricter clear rule (ball in the
+  opponent half now), kept for comparison.
 - ``pass``: ball 150..300 mm in front of the agent, a teammate (robot 2) standing free
   500..1000 mm away; success = pass criterion (the next touch after the agent's is by
   another of our field players, no opponent touch between).
@@ -34,7 +39,8 @@ Scenarios (positions in our frame, own goal at -x; all drawn from one seed):
   >= 100 mm nearer the opponent goal than at the start).
 - ``mark``: four still opponents in our half, the agent anywhere in our half; success
   = mark criterion (within 150 mm of the segment from the opponent nearest our goal to
-  the goal centre, on the goal side).
+  the goal centre, on the goal side, outside our penalty area: at its edge on the line
+  goal -> opponent when the opponent stands inside it).
 
 Parked robots stand along the side walls, out of the way. An episode that has not
 succeeded within `timeout_s` fails.
@@ -78,6 +84,8 @@ class Scenario:
     timeout_s: float
     build: Callable[[np.random.Generator, int], Setup]
     criterion: str
+    clear_rule: str = "away"  # host_trainer.success.CLEAR_RULES
+    worlds_of: str = ""  # draw the worlds of this scenario name instead of our own
 
 
 def _parked(b: int) -> tuple[np.ndarray, np.ndarray]:
@@ -182,14 +190,20 @@ SCENARIOS: dict[str, Scenario] = {s.name: s for s in (
     Scenario("intercept", INTERCEPT, "still", 6.0, _intercept,
              "we did not hold the ball at the start; the agent touched it, we hold it"),
     Scenario("clear", CLEAR, "tier2", 6.0, _clear,
-             "ball in our half at the start, the agent touched it, ball in their half now"),
+             "ball in our half at the start, the agent touched it, never across our goal "
+             "mouth, no goal against; ball in their half, or beside our penalty area and "
+             ">= 200 mm further up the field"),
+    Scenario("clear_half", CLEAR, "tier2", 6.0, _clear,
+             "(old, stricter rule) ball in our half at the start, the agent touched it, "
+             "ball in their half now", clear_rule="half", worlds_of="clear"),
     Scenario("pass", PASS, "still", 6.0, _pass,
              "the next touch after the agent's is by another of our field players"),
     Scenario("dribble", DRIBBLE, "still", 6.0, _dribble,
              "agent touches the ball, we hold it, ball >= 100 mm further up the field"),
     Scenario("mark", MARK, "still", 4.0, _mark,
              "within 150 mm of the segment from the opponent nearest our goal to the goal, "
-             "goal side"),
+             "goal side, outside our penalty area (at its edge on the line when the opponent "
+             "is inside)"),
 )}
 
 
@@ -227,7 +241,7 @@ def run_scenario(scenario: Scenario, runs: int, seed: int,
 
     if runs < 1:
         raise ValueError(f"runs must be >= 1, got {runs}")
-    rng = np.random.default_rng([seed, sum(map(ord, scenario.name))])
+    rng = np.random.default_rng([seed, sum(map(ord, scenario.worlds_of or scenario.name))])
     setup = scenario.build(rng, runs)
     cfg = SimConfig()
     world = World(cfg, runs, seed)
@@ -243,18 +257,19 @@ def run_scenario(scenario: Scenario, runs: int, seed: int,
     opp.reset(runs, seed + 2)
     engine = engine_c.Engine(tables)
     tracker = IntervalTracker(runs)
-    episodes = EpisodeState(runs)
+    episodes = EpisodeState(runs, clear_rule=scenario.clear_rule)
     actions = np.zeros((runs, 5), dtype=np.int64)
     actions[:, AGENT] = scenario.action
     agent_actions = actions[:, 1:5]
     episodes.begin(agent_actions, agent_actions > 0, world.ball_pos[:, 0], tracker.owner)
     prev = np.zeros((runs, 5, 2), dtype=np.int64)
+    stuck = np.zeros((runs, 5, 5), dtype=np.int32)  # the engine's stuck detector state
     done_at = np.full(runs, -1.0)
     frames = int(round(scenario.timeout_s * cfg.fps))
     for f in range(1, frames + 1):
         mine, theirs_view = eyes.observe(world)
         wheels = engine.batch_skill_commands(mine.ball, world.ball_vel, mine.ours, mine.theirs,
-                                             actions, mine.game_state, prev)
+                                             actions, mine.game_state, prev, stuck=stuck)
         prev = wheels.astype(np.int64)
         theirs_cmd = opp.act(theirs_view) * setup.active_opponents[None, :, None]
         info = world.step(np.stack((wheels.astype(float), theirs_cmd), axis=1))

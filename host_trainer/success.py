@@ -14,11 +14,23 @@ which it first does (that interval earns r^5 = +2, Eq 31). Criteria (docs/traini
   field players, with no opponent touch in between;
 - intercept (4): our team did not hold the ball at the episode start; the agent
   touched it in the episode and our team holds it now;
-- clear (5): the ball was in our half (x < 0) at the episode start, the agent touched
-  it in the episode, and it is in the opponent half (x >= 0) now;
+- clear (5), issue 4's definition "away from the home goal, toward a side wall or the
+  opponent half, never across the home goal mouth": the ball was in our half (x < 0) at
+  the episode start, the agent touched it in the episode, we have not sent the ball
+  across our goal mouth since (from one side of y = 0 to the other, more sideways than
+  up the field, within PENALTY_AREA_DEPTH of our goal line, along the straight path
+  between the interval ends, from the interval of the first touch on, in an interval
+  that ends with our team holding the ball and no opponent touch), no goal against in the
+  episode, and now it is in the opponent half (x >= 0), or on a wing: beside our
+  penalty area (|y| >= PENALTY_AREA_WIDTH / 2) and at least CLEAR_ADVANCE further up the
+  field than at the episode start. The stricter old rule (opponent half only) is kept as
+  `EpisodeState(clear_rule="half")` for comparison (benchmarks/skills.md reports both);
 - mark (6): the agent stands within 150 mm of the segment from the marked opponent
   (the opponent field player nearest our goal) to our goal centre, on the goal side of
-  that opponent, and the opponent did not touch the ball in this interval.
+  that opponent, and the opponent did not touch the ball in this interval -- where the
+  penalty-area rule allows: the agent outside our penalty area grown by half a robot's
+  diagonal, near the part of the segment outside it; an opponent inside that grown area
+  is marked from its edge, on the line goal -> opponent (`marking_in_place`).
 """
 
 from __future__ import annotations
@@ -32,7 +44,10 @@ from sim import field
 SHOOT, DRIBBLE, PASS, INTERCEPT, CLEAR, MARK = 1, 2, 3, 4, 5, 6
 SHOT_MIN_SPEED = 300.0  # mm/s: slower balls are not shots
 DRIBBLE_ADVANCE = 100.0  # mm toward the opponent goal line
-MARK_DISTANCE = 150.0  # mm from the opponent-to-goal segment
+MARK_DISTANCE = 150.0  # mm from the legal part of the opponent-to-goal segment
+MARK_AREA_REACH = field.ROBOT_HALF * np.sqrt(2.0)  # a robot centre nearer the area touches it
+CLEAR_ADVANCE = 200.0  # mm up the field a clear to the wing must carry the ball
+CLEAR_RULES = ("away", "half")  # issue 4's definition (default); the old opponent-half rule
 OWNER_NOBODY, OWNER_US, OWNER_THEM = -1, 0, 1
 
 
@@ -69,24 +84,75 @@ def on_target(ball: np.ndarray, vel: np.ndarray) -> np.ndarray:
 
 
 def marking_in_place(agent_xy: np.ndarray, theirs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(B,) agent within MARK_DISTANCE of the segment marked-opponent -> our goal, goal side;
-    and (B,) the marked opponent's index (field players 1..4 nearest our goal)."""
+    """(B,) the agent marks the opponent field player nearest our goal; and (B,) that
+    opponent's index (1..4).
+
+    Marking = standing on the line from our goal centre to the opponent, goal side, where
+    the penalty-area rule lets a marker stand: the part of the segment opponent -> goal
+    outside our penalty area grown by MARK_AREA_REACH (a robot there touches the area at
+    no heading). The agent's centre must be outside that grown area and within
+    MARK_DISTANCE of that part; when the opponent itself is inside the grown area no part
+    of the segment is legal, and the mark point is where the line from the goal through
+    the opponent leaves the grown area (its edge, beyond the opponent)."""
     goal = np.array([-field.HALF_LENGTH, 0.0])
     opp = theirs[:, 1:5]
     target = 1 + np.argmin(np.hypot(*(opp - goal).transpose(2, 0, 1)), axis=1)
     o = theirs[np.arange(theirs.shape[0]), target]
-    seg = goal - o
+    ray = o - goal  # goal -> opponent
+    depth = field.PENALTY_AREA_DEPTH + MARK_AREA_REACH
+    half_w = field.PENALTY_AREA_WIDTH / 2.0 + MARK_AREA_REACH
+    # where the ray goal -> opponent leaves the grown area: goal + t_exit * ray
+    tx = np.where(ray[:, 0] > 0, depth / np.where(ray[:, 0] > 0, ray[:, 0], 1.0), np.inf)
+    ty = np.where(ray[:, 1] != 0, half_w / np.where(ray[:, 1] != 0, np.abs(ray[:, 1]), 1.0),
+                  np.inf)
+    t_exit = np.minimum(tx, ty)
+    on_goal = ~np.isfinite(t_exit)  # the opponent on the goal centre: straight out
+    exit_pt = np.where(on_goal[:, None], goal + np.array([depth, 0.0]),
+                       goal + np.where(on_goal, 0.0, t_exit)[:, None] * ray)
+    # the legal part of the goal-side segment: [exit point, opponent]; the opponent
+    # inside the grown area (t_exit >= 1): just the exit point
+    far = np.where((t_exit >= 1.0)[:, None], exit_pt, o)
+    seg = exit_pt - far
     length2 = np.maximum((seg**2).sum(axis=1), 1e-9)
-    u = ((agent_xy - o) * seg).sum(axis=1) / length2
-    closest = o + np.clip(u, 0.0, 1.0)[:, None] * seg
-    dist = np.hypot(*(agent_xy - closest).T)
-    return (u > 0.0) & (dist <= MARK_DISTANCE), target
+    u = np.clip(((agent_xy - far) * seg).sum(axis=1) / length2, 0.0, 1.0)
+    dist = np.hypot(*(agent_xy - (far + u[:, None] * seg)).T)
+    outside = ~((agent_xy[:, 0] < -field.HALF_LENGTH + depth) & (np.abs(agent_xy[:, 1]) < half_w))
+    # goal side of the opponent (not beyond it), unless the exit point itself is beyond it
+    goal_side = (((agent_xy - o) * (goal - o)).sum(axis=1) > 0.0) | (t_exit >= 1.0)
+    return goal_side & outside & (dist <= MARK_DISTANCE), target
+
+
+def crossed_mouth(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """(B,) the straight ball path start -> end (B, 2) crosses in front of our goal mouth:
+    from one side of the goal's centre line (y = 0) to the other, more sideways than up
+    the field (|dy| > dx), within the penalty area's depth of our goal line
+    (x < -HALF_LENGTH + PENALTY_AREA_DEPTH)."""
+    ys, ye = start[:, 1], end[:, 1]
+    # across = more sideways than up the field (a ball hit away from the goal may cut y = 0)
+    sides = (ys * ye < 0.0) & (np.abs(ye - ys) > end[:, 0] - start[:, 0])
+    f = np.where(sides, ys / np.where(sides, ys - ye, 1.0), 0.0)
+    x_cross = start[:, 0] + f * (end[:, 0] - start[:, 0])
+    return sides & (x_cross < -field.HALF_LENGTH + field.PENALTY_AREA_DEPTH)
+
+
+def cleared_away(ball: np.ndarray, ball_x0: np.ndarray) -> np.ndarray:
+    """(B, 4) the ball (B, 2) is out of danger for episodes that started with the ball at
+    x = ball_x0 (B, 4): in the opponent half, or on a wing beside our penalty area and
+    CLEAR_ADVANCE further up the field."""
+    x, y = ball[:, 0][:, None], ball[:, 1][:, None]
+    wing = (np.abs(y) >= field.PENALTY_AREA_WIDTH / 2.0) & (x - ball_x0 >= CLEAR_ADVANCE)
+    return (x >= 0.0) | wing
 
 
 class EpisodeState:
     """Per (match, agent) memory of the current skill episode."""
 
-    def __init__(self, batch: int) -> None:
+    def __init__(self, batch: int, clear_rule: str = "away") -> None:
+        if clear_rule not in CLEAR_RULES:
+            raise ValueError(f"clear_rule must be one of {CLEAR_RULES}, got {clear_rule!r}")
+        self.clear_rule = clear_rule
+        self.mouth = np.zeros((batch, 4), dtype=bool)  # crossed our mouth / goal against
+        self.last_ball: np.ndarray | None = None  # ball at the previous interval end
         self.action = np.zeros((batch, 4), dtype=np.int64)
         self.touched = np.zeros((batch, 4), dtype=bool)
         self.ball_x0 = np.zeros((batch, 4))
@@ -101,6 +167,7 @@ class EpisodeState:
         self.action = np.where(decided, actions, self.action)
         self.touched &= ~new
         self.succeeded &= ~new
+        self.mouth &= ~new
         self.ball_x0 = np.where(new, ball_x[:, None], self.ball_x0)
         self.owner0 = np.where(new, owner[:, None], self.owner0)
         return new
@@ -112,6 +179,16 @@ class EpisodeState:
     def judge(self, ev: Evidence) -> np.ndarray:
         """(B, 4) bool: the running episode succeeded for the first time in this interval."""
         touched_now = ev.touched[:, 1:5]
+        start = ev.ball_end if self.last_ball is None else self.last_ball
+        # the path of this interval counts once the agent has touched the ball (before
+        # this interval, or in it: then the whole interval path is judged, the stricter)
+        # our doing only: our team holds the ball at the interval's end and no opponent
+        # touched it in the interval (a deflection is not where we sent the ball)
+        ours_moved = (ev.owner_end == OWNER_US) & ~ev.opponent_touched.any(axis=1)
+        self.mouth |= ((self.touched | touched_now)
+                       & (crossed_mouth(start, ev.ball_end) & ours_moved)[:, None])
+        self.mouth |= (ev.goals_against > 0)[:, None]  # a goal against spoils a clear too
+        self.last_ball = ev.ball_end.copy()
         self.touched |= touched_now
         us_now = ev.owner_end == OWNER_US
         x_end = ev.ball_end[:, 0][:, None]
@@ -120,7 +197,11 @@ class EpisodeState:
         dribble = touched_now & us_now[:, None] & (x_end - self.ball_x0 >= DRIBBLE_ADVANCE)
         passed = ev.pass_from[:, 1:5]
         intercept = (self.owner0 != OWNER_US) & self.touched & us_now[:, None]
-        clear = (self.ball_x0 < 0.0) & self.touched & (x_end >= 0.0)
+        if self.clear_rule == "half":
+            clear = (self.ball_x0 < 0.0) & self.touched & (x_end >= 0.0)
+        else:
+            clear = ((self.ball_x0 < 0.0) & self.touched & ~self.mouth
+                     & cleared_away(ev.ball_end, self.ball_x0))
         mark = np.zeros_like(self.touched)
         for i in range(4):
             ok, target = marking_in_place(ev.ours_end[:, i + 1], ev.theirs_end)

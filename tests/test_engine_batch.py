@@ -135,3 +135,97 @@ def test_golden_engine_batch_methods_match_engine() -> None:
     states = np.array([1, 2, 7], dtype=np.int32)
     assert (e.batch_skill_commands_q16(*args, acts, states)
             == g.batch_skill_commands_q16(*args, acts, states)).all()
+
+
+@settings(max_examples=25)
+@given(st.lists(st.tuples(frames(), SPEEDS, ACTIONS, STATES), min_size=1, max_size=4),
+       st.integers(1, 40), st.booleans())
+def test_batch_stuck_detector_c_equals_golden(pair, worlds: list, steps: int,  # noqa: ANN001
+                                              with_prev: bool) -> None:
+    """Tried: each world frozen (nothing moves) for up to 40 calls, prev = the last output
+    (or None), the stuck state carried from call to call: C and golden agree on every
+    command and on every state word."""
+    e, g = pair
+    ball, v, ours, theirs = _arrays([w[0] for w in worlds], [w[1] for w in worlds])
+    actions = np.array([w[2] for w in worlds], dtype=np.int64).astype(np.int32)
+    states = np.array([w[3] for w in worlds], dtype=np.int32)
+    n = len(worlds)
+    stuck_c = np.zeros((n, 5, 5), dtype=np.int32)
+    stuck_g = np.zeros((n, 5, 5), dtype=np.int32)
+    prev = np.zeros((n, 5, 2), dtype=np.int32)
+    for _ in range(steps):
+        p = prev if with_prev else None
+        out = e.batch_skill_commands_q16(ball, v, ours, theirs, actions, states, p,
+                                         stuck=stuck_c)
+        ref = engine_c.GoldenEngine.batch_skill_commands_q16(
+            _golden_view(g), ball, v, ours, theirs, actions, states, p, stuck=stuck_g)
+        assert out.tolist() == ref.tolist()
+        assert stuck_c.tolist() == stuck_g.tolist()
+        assert np.abs(out).max() <= e.wheel_limit_mm_s
+        prev = out.copy()
+
+
+def _golden_view(g):  # noqa: ANN001, ANN202 - a GoldenEngine-like holder of engine state g
+    holder = engine_c.GoldenEngine.__new__(engine_c.GoldenEngine)
+    holder.engine = g
+    return holder
+
+
+def test_batch_stuck_detector_starts_a_recovery_on_a_pinned_robot() -> None:
+    """Tried: robot 1 shooting at a ball wedged in the top-right corner, the frame frozen
+    for 120 calls, prev = the last output. With a stuck state the detector starts a
+    recovery (recover > 0) within stuck_frames + 2 calls, and from then on the commands
+    differ from the stateless ones; the other robots, which stand still, are never stuck."""
+    ours = np.array([[1, -1040, 0, 1.57], [1, 1010, 790, 0.785], [1, -600, -850, 0],
+                     [1, -300, -850, 0], [1, 0, -850, 0]], dtype=float)
+    theirs = np.array([[1, 1040, 0, 1.57], [1, -600, 850, 0], [1, -300, 850, 0],
+                       [1, 0, 850, 0], [1, 300, 850, 0]], dtype=float)
+    ball = np.array([[1.0, 1060.0, 845.0]])
+    e = engine_c.Engine()
+    actions = np.array([[0, 1, 0, 0, 0]])
+    stuck = np.zeros((1, 5, 5), dtype=np.int32)
+    prev = plain_prev = np.zeros((1, 5, 2), dtype=np.int64)
+    first, differs = None, False
+    for k in range(120):
+        out = e.batch_skill_commands(ball, np.zeros((1, 2)), ours[None], theirs[None], actions,
+                                     None, prev, stuck=stuck)
+        plain = e.batch_skill_commands(ball, np.zeros((1, 2)), ours[None], theirs[None],
+                                       actions, None, plain_prev)
+        prev, plain_prev = out.astype(np.int64), plain.astype(np.int64)
+        if first is None and stuck[0, 1, 3] > 0:
+            first = k
+        differs |= first is not None and (out != plain).any()
+        assert (stuck[0, 2:, 3] == 0).all()
+    assert first is not None and first <= 20 + 2
+    assert differs
+
+
+def test_batch_stuck_recovery_frees_a_robot_pinned_in_a_corner() -> None:
+    """Tried: the simulator, robot 1 facing into the top-right corner with the ball wedged
+    there, driven for 240 frames (4 s) through the batch entry point with a stuck state
+    (shoot): it gets more than 100 mm from where it was."""
+    from sim.referee import Situation
+    from sim.world import World
+
+    w = World(batch=1, seed=0)
+    w.situation[:] = int(Situation.PLAY)
+    w.robots[0, 0] = [[-1040, 0, np.pi / 2], [1010, 790, np.pi / 4], [-600, -850, 0],
+                      [-300, -850, 0], [0, -850, 0]]
+    w.robots[0, 1] = [[1040, 0, np.pi / 2], [-600, 850, 0], [-300, 850, 0], [0, 850, 0],
+                      [300, 850, 0]]
+    w.ball_pos[0] = [1060, 845]
+    w.ball_vel[:] = 0.0
+    w.wheels[:] = 0.0
+    e = engine_c.Engine()
+    stuck = np.zeros((1, 5, 5), dtype=np.int32)
+    prev = np.zeros((1, 5, 2), dtype=np.int64)
+    start = w.robots[0, 0, 1, :2].copy()
+    moved = 0.0
+    for _ in range(240):
+        f = w.true_frame(0)
+        cmd = e.batch_skill_commands(f.ball, w.ball_vel, f.ours, f.theirs,
+                                     np.array([[0, 1, 0, 0, 0]]), None, prev, stuck=stuck)
+        prev = cmd.astype(np.int64)
+        w.step(np.stack((cmd.astype(float), np.zeros((1, 5, 2))), axis=1))
+        moved = max(moved, float(np.hypot(*(w.robots[0, 0, 1, :2] - start))))
+    assert moved > 100.0

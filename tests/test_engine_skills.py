@@ -126,3 +126,74 @@ def test_keeper_lets_go_of_a_held_ball_before_the_limit() -> None:
     e.step(ball, ours, theirs, "play")
     g.step(ball, ours, theirs, "play")
     assert int(e._engine.keeper_hold) == g.engine.keeper_hold == 0
+
+
+def test_clear_criterion_follows_the_issue_definition() -> None:
+    """Tried (host_trainer.success, the skill scenarios' and the trainer's criterion): a
+    clear counts in the opponent half, or on a wing beside our penalty area 200 mm up the
+    field; not a ball left in front of our goal, not a wing ball that did not go up the
+    field; a path across our goal mouth spoils the episode, one hit away from it does
+    not; a goal against spoils it too; the old rule (clear_rule="half") is kept."""
+    from host_trainer.success import (
+        CLEAR,
+        OWNER_THEM,
+        OWNER_US,
+        EpisodeState,
+        cleared_away,
+        crossed_mouth,
+    )
+
+    x0 = np.full((4, 4), -800.0)
+    balls = np.array([[50.0, 0.0], [-560.0, 879.0], [-900.0, 0.0], [-790.0, -879.0]])
+    assert cleared_away(balls, x0)[:, 0].tolist() == [True, True, False, False]
+    starts = np.array([[-900.0, -150.0], [-900.0, -50.0], [-500.0, -150.0]])
+    ends = np.array([[-880.0, 150.0], [-600.0, 60.0], [-480.0, 150.0]])
+    assert crossed_mouth(starts, ends).tolist() == [True, False, False]  # sideways / away / far
+
+    def evidence(ball: list[float], touched: bool, goals_against: int = 0,
+                 owner: int = OWNER_US) -> object:
+        from host_trainer.success import Evidence
+
+        t = np.zeros((1, 5), bool)
+        t[0, 1] = touched
+        z = np.zeros(1)
+        return Evidence(goals_for=np.zeros(1, int), goals_against=np.array([goals_against]),
+                        touched=t, opponent_touched=np.zeros((1, 5), bool),
+                        pass_from=np.zeros((1, 5), bool), owner_start=np.array([OWNER_THEM]),
+                        owner_end=np.array([owner]), last_ours_start=np.array([-1]),
+                        last_ours_end=np.array([1]), ball_end=np.array([ball]),
+                        ball_vel_end=np.zeros((1, 2)), ours_end=np.zeros((1, 5, 2)),
+                        theirs_end=np.zeros((1, 5, 2)), possession_share_start=z,
+                        possession_share_end=z, mean_goal_distance_diff=z)
+
+    def episode(path: list[tuple[list[float], bool, int]], rule: str = "away") -> bool:
+        ep = EpisodeState(1, clear_rule=rule)
+        ep.begin(np.array([[CLEAR, 0, 0, 0]]), np.ones((1, 4), bool), np.array([path[0][0][0]]),
+                 np.array([OWNER_THEM]))
+        return any(bool(ep.judge(evidence(b, t, g))[0, 0]) for b, t, g in path)
+
+    wing = [([-850.0, -300.0], False, 0), ([-800.0, -350.0], True, 0), ([-560.0, -879.0], False, 0)]
+    assert episode(wing) and not episode(wing, "half")
+    across = [([-900.0, -150.0], False, 0), ([-880.0, 150.0], True, 0), ([50.0, 300.0], False, 0)]
+    assert not episode(across) and episode(across, "half")
+    conceded = [([-900.0, -150.0], True, 0), ([-1120.0, 0.0], False, 1), ([0.0, 0.0], False, 0)]
+    assert not episode(conceded) and episode(conceded, "half")  # the old rule's blind spot
+
+
+def test_mark_criterion_keeps_the_marker_out_of_our_penalty_area() -> None:
+    """Tried: the opponent nearest our goal far out: the goal-side segment counts, but not
+    its part inside our penalty area (grown by half a robot's diagonal); the opponent
+    inside the area: the mark point is the area's edge on the line goal -> opponent."""
+    from host_trainer.success import marking_in_place
+
+    theirs = np.zeros((1, 5, 2))
+    theirs[0, 1:] = [[-300.0, 0.0], [500.0, 500.0], [600.0, -500.0], [700.0, 0.0]]
+    edge = -1100.0 + 350.0 + 37.5 * np.sqrt(2.0)
+    for agent, ok in (([-500.0, 40.0], True), ([edge + 5.0, 0.0], True),
+                      ([-900.0, 0.0], False), ([-200.0, 0.0], False)):
+        assert marking_in_place(np.array([agent]), theirs)[0][0] == ok, agent
+    theirs[0, 1] = [-950.0, 100.0]  # inside our penalty area
+    t = (edge + 1100.0) / 150.0  # the line goal -> opponent leaves the grown area at x = edge
+    exit_pt = np.array([-1100.0, 0.0]) + t * np.array([150.0, 100.0])
+    assert marking_in_place(exit_pt[None] + [[10.0, 0.0]], theirs)[0][0]
+    assert not marking_in_place(np.array([[-1000.0, 60.0]]), theirs)[0][0]

@@ -64,12 +64,42 @@ int32_t mirosot_batch_rule_strengths(const engine_t *e, int32_t n, const q16_t *
     return fis_batch(e->tables, s, n, e->tables->params[MIROSOT_PARAM_RULE_PRUNE], alpha_bar, 0);
 }
 
+/* The stuck state of one robot in the caller's array: ax, ay, still, recover, dir. */
+static void stuck_load(const int32_t *row, mirosot_stuck_t *s)
+{
+    s->ax = row[0];
+    s->ay = row[1];
+    s->still = row[2];
+    s->recover = row[3];
+    s->dir = row[4];
+}
+
+static void stuck_store(const mirosot_stuck_t *s, int32_t *row)
+{
+    row[0] = s->ax;
+    row[1] = s->ay;
+    row[2] = s->still;
+    row[3] = s->recover;
+    row[4] = s->dir;
+}
+
 int32_t mirosot_batch_skill_commands(const engine_t *e, int32_t n, const int32_t *ball,
                                      const int32_t *ball_v, const int32_t *ours,
                                      const int32_t *theirs, const int32_t *actions,
                                      const int32_t *game_state, const int32_t *prev,
                                      int32_t *wheels)
 {
+    return mirosot_batch_skill_commands_stuck(e, n, ball, ball_v, ours, theirs, actions,
+                                              game_state, prev, 0, wheels);
+}
+
+int32_t mirosot_batch_skill_commands_stuck(const engine_t *e, int32_t n, const int32_t *ball,
+                                           const int32_t *ball_v, const int32_t *ours,
+                                           const int32_t *theirs, const int32_t *actions,
+                                           const int32_t *game_state, const int32_t *prev,
+                                           int32_t *stuck, int32_t *wheels)
+{
+    static const int32_t no_push[2] = {0, 0};
     int32_t i, r, k;
     if (e == 0 || n < 0 || ball == 0 || ball_v == 0 || ours == 0 || theirs == 0 || actions == 0
         || wheels == 0)
@@ -92,6 +122,20 @@ int32_t mirosot_batch_skill_commands(const engine_t *e, int32_t n, const int32_t
             if (f.game_state != MIROSOT_GS_PLAY) mirosot_setplay_wheels(&w, f.game_state, r, q[r]);
             else if (r == 0) mirosot_keeper_wheels(&w, q[0]);
             else mirosot_skill_wheels(&w, r, actions[(int64_t)i * 5 + r], q[r]);
+        }
+        /* the single-step engine's stuck detector, its state in the caller's array
+         * (play and set plays; stop leaves it as it is, as the step does) */
+        for (r = 0; stuck && f.game_state != MIROSOT_GS_STOP && r < MIROSOT_ROBOTS; r++) {
+            const q16_t *v = e->sp.v;
+            int32_t *row = stuck + ((int64_t)i * 5 + r) * 5;
+            mirosot_stuck_t st;
+            stuck_load(row, &st);
+            mirosot_stuck_apply(&st, &f.ours[r], prev ? prev + ((int64_t)i * 5 + r) * 2 : no_push,
+                                q16_round_to_int(v[MIROSOT_SKILL_STUCK_FRAMES]),
+                                v[MIROSOT_SKILL_STUCK_MOVE],
+                                q16_round_to_int(v[MIROSOT_SKILL_RECOVER_FRAMES]),
+                                v[MIROSOT_SKILL_RECOVER_SPEED], q[r]);
+            stuck_store(&st, row);
         }
         for (r = 0; r < MIROSOT_ROBOTS; r++) {
             for (k = 0; k < 2; k++) {

@@ -30,6 +30,17 @@ int32_t mirosot_batch_skill_commands(const engine_t *e, int32_t n, const int32_t
                                      const int32_t *theirs, const int32_t *actions,
                                      const int32_t *game_state, const int32_t *prev,
                                      int32_t *wheels);
+/* The same with the single-step engine's stuck detector (motion.h) when stuck is not
+ * NULL: stuck[B][5][5] is its caller-owned state per robot (anchor x, y in Q16 mm,
+ * still, recover, dir; all zeros = a fresh detector), read and updated in place, so
+ * a rollout keeps it from call to call like engine_t.stuck. It counts the pushing
+ * from prev (NULL: no push, never stuck), as the step counts its previous command;
+ * a stop frame leaves it unchanged. */
+int32_t mirosot_batch_skill_commands_stuck(const engine_t *e, int32_t n, const int32_t *ball,
+                                           const int32_t *ball_v, const int32_t *ours,
+                                           const int32_t *theirs, const int32_t *actions,
+                                           const int32_t *game_state, const int32_t *prev,
+                                           int32_t *stuck, int32_t *wheels);
 /* cdef-end */
 
 #endif

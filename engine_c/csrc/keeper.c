@@ -15,7 +15,13 @@ void mirosot_keeper_target(const mirosot_world_t *w, mirosot_target_t *t)
     const mirosot_ball_t *b = w->ball;
     q16_t speed = q16_hypot(b->vx, b->vy), y_star = b->y, cx, ux, uy, r;
     q16_t ylim = v[MIROSOT_SKILL_KEEPER_Y_LIMIT];
-    if (ball_in_goal_area(b->x, b->y) && speed < w->fp->rest_speed) {
+    q16_t margin = v[MIROSOT_SKILL_KEEPER_CLEAR_MARGIN];
+    /* a ball at rest in the goal area, or just outside it, where the field
+     * players may not go (skills.c keep_out: the goal area grown by half a robot
+     * and 100 mm): the keeper clears it before an attacker gets there */
+    if (b->x <= q16_add(q16_add(-MIROSOT_HALF_LENGTH, MIROSOT_GOAL_AREA_DEPTH), margin)
+        && q16_abs(b->y) <= q16_add(MIROSOT_GOAL_AREA_HALF_WIDTH, margin)
+        && speed < w->fp->rest_speed) {
         q16_t ax, ay;
         geom_unit(q16_add(b->x, MIROSOT_HALF_LENGTH), b->y, &ux, &uy);
         ax = q16_add(b->x, q16_mul(v[MIROSOT_SKILL_CLEAR_REACH], ux));
@@ -43,11 +49,15 @@ void mirosot_keeper_target(const mirosot_world_t *w, mirosot_target_t *t)
 void mirosot_keeper_wheels(const mirosot_world_t *w, q16_t wheels[2])
 {
     mirosot_target_t t;
+    mirosot_motion_params_t m = w->sp->motion;
     wheels[0] = 0;
     wheels[1] = 0;
     if (!w->frame->ours[0].seen) return;
     mirosot_keeper_target(w, &t);
-    mirosot_motion_drive(&w->sp->motion, &w->frame->ours[0], &t, wheels);
+    /* the keeper's own distance gain: it moves a few cm at a time, where the field
+     * players' k_rho would creep (4/s: 50 mm off, 200 mm/s) and a shot gets past */
+    m.k_rho = w->sp->v[MIROSOT_SKILL_KEEPER_K_RHO];
+    mirosot_motion_drive(&m, &w->frame->ours[0], &t, wheels);
 }
 
 int32_t mirosot_keeper_hold_update(int32_t hold, const mirosot_world_t *w)

@@ -8,10 +8,10 @@
 /* Defaults of the skill slots (Q16), used where the table holds 0. */
 static const q16_t SKILL_DEFAULTS[48] = {
     MM(100), MM(4), MM(10), MM(33), MM(15), MM(6), MM(90), MM(25), MM(1200), MM(2000),
-    MM(60), MM(900), MM(250), MM(250), MM(100), MM(1500), MM(1500), MM(2), MM(2000), MM(400),
-    22938 /* 0.35 */, MM(1500), MM(150), MM(300), MM(360), MM(1500), MM(170), MM(1500),
+    MM(60), MM(900), MM(250), MM(250), MM(0), MM(1500), MM(1500), MM(2), MM(2000), MM(400),
+    39322 /* 0.6 */, MM(1500), MM(150), MM(300), MM(360), MM(1500), MM(170), MM(1500),
     MM(1300), MM(60), MM(250), MM(400), MM(20), MM(20), MM(30), MM(800), MM(110), MM(300),
-    19661 /* 0.3 */,
+    19661 /* 0.3 */, MM(12), MM(130),
 };
 
 void mirosot_skill_params_resolve(const q16_t slots[48], q16_t wheel_limit,
@@ -153,8 +153,9 @@ static void pass(const mirosot_world_t *w, int32_t player, const mirosot_robot_t
         shoot(w, me, t);
         return;
     }
-    /* ahead of the receiver along its heading */
-    /* a pass must be accurate: half the push tolerances */
+    /* pass_lead ahead of the receiver along its heading (default 0: the frame
+     * has no robot velocities, and a standing receiver's heading says nothing of
+     * where it goes); a pass must be accurate: half the push tolerances */
     kick_within(w, me, along(w->frame->ours[mate].x, lead, q16_cos(w->frame->ours[mate].theta)),
                 along(w->frame->ours[mate].y, lead, q16_sin(w->frame->ours[mate].theta)),
                 v[MIROSOT_SKILL_PASS_SPEED], v[MIROSOT_SKILL_KICK_ALIGN] / 2,
@@ -194,10 +195,14 @@ static void clear(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t spe
 {
     /* away from the home goal centre through the ball (never across the mouth),
      * or that direction turned by +-35 / +-70 degrees while it still goes up the
-     * field: the most open of them by OFI, so the ball is not cleared into the
-     * attacker that stands on the straight line */
+     * field. Of those at least half as open (OFI) as the most open one, the one
+     * whose line-up point behind the ball is nearest the robot: the ball is not
+     * cleared into the attacker on the straight line, and the choice does not
+     * flip with every move of the attacker (the robot would never get there) */
     q16_t ux, uy, bx = w->ball->x, by = w->ball->y, reach = w->sp->v[MIROSOT_SKILL_CLEAR_REACH];
     q16_t ylim = q16_sub(MIROSOT_HALF_WIDTH, MIROSOT_ROBOT_HALF), best_ofi = -1, ax, ay;
+    q16_t behind = w->sp->v[MIROSOT_SKILL_KICK_BEHIND], nearest = Q16_MAX;
+    q16_t px[5], py[5], ofi[5];
     int32_t k;
     geom_unit(q16_add(bx, MIROSOT_HALF_LENGTH), by, &ux, &uy);
     ax = along(bx, reach, ux);
@@ -205,15 +210,22 @@ static void clear(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t spe
     for (k = 0; k < 5; k++) {
         q16_t cx = q16_sub(q16_mul(ux, CLEAR_COS[k]), q16_mul(uy, CLEAR_SIN[k]));
         q16_t cy = q16_add(q16_mul(ux, CLEAR_SIN[k]), q16_mul(uy, CLEAR_COS[k]));
-        q16_t px, py, o;
+        ofi[k] = -1;
         if (cx < 0) continue;
-        px = along(bx, reach, cx);
-        py = q16_clamp(along(by, reach, cy), q16_neg(ylim), ylim);
-        o = mirosot_ofi(w->fp, w->frame->theirs, bx, by, px, py);
-        if (o > best_ofi) {
-            best_ofi = o;
-            ax = px;
-            ay = py;
+        px[k] = along(bx, reach, cx);
+        py[k] = q16_clamp(along(by, reach, cy), q16_neg(ylim), ylim);
+        ofi[k] = mirosot_ofi(w->fp, w->frame->theirs, bx, by, px[k], py[k]);
+        if (ofi[k] > best_ofi) best_ofi = ofi[k];
+    }
+    for (k = 0; k < 5; k++) {
+        q16_t cx, cy, d;
+        if (ofi[k] < 0 || ofi[k] < best_ofi / 2) continue;
+        geom_unit(q16_sub(px[k], bx), q16_sub(py[k], by), &cx, &cy);
+        d = geom_dist(me->x, me->y, along(bx, q16_neg(behind), cx), along(by, q16_neg(behind), cy));
+        if (d < nearest) {
+            nearest = d;
+            ax = px[k];
+            ay = py[k];
         }
     }
     /* a clear needs no precision, only a quick hit: twice the push tolerances */
@@ -260,15 +272,25 @@ static void mark(const mirosot_world_t *w, int32_t player, mirosot_target_t *t)
     t->heading = q16_atan2(q16_neg(oy), q16_sub(-MIROSOT_HALF_LENGTH, ox));
     t->use_heading = 1;
     {
-        /* a marker stays out of the penalty area (keep_out): a point inside it
-         * slides along the opponent-goal segment back to the area's front edge */
-        q16_t reach = q16_add(MIROSOT_ROBOT_HALF, MM(40));
-        q16_t edge = q16_add(q16_add(-MIROSOT_HALF_LENGTH, MIROSOT_PENALTY_AREA_DEPTH), reach);
-        q16_t run = q16_add(ox, MIROSOT_HALF_LENGTH);
-        if (t->x < edge && q16_abs(t->y) < q16_add(MIROSOT_PENALTY_AREA_HALF_WIDTH, reach)
-            && ox > edge && run > 0) {
-            t->y = q16_mul(oy, q16_div(q16_add(edge, MIROSOT_HALF_LENGTH), run));
-            t->x = edge;
+        /* a marker stays out of the penalty area (keep_out, grown by half a robot
+         * + 100 mm): a point inside it moves out along the line goal -> opponent
+         * to where that line leaves the grown area (front or side edge; beyond
+         * the opponent when the opponent is inside), so it still stands on the line */
+        q16_t reach = q16_add(MIROSOT_ROBOT_HALF, MM(100));
+        q16_t depth = q16_add(MIROSOT_PENALTY_AREA_DEPTH, reach);
+        q16_t hw = q16_add(MIROSOT_PENALTY_AREA_HALF_WIDTH, reach);
+        q16_t rx = q16_add(ox, MIROSOT_HALF_LENGTH), ry = oy, s = -1;
+        if (t->x < q16_add(-MIROSOT_HALF_LENGTH, depth) && q16_abs(t->y) < hw) {
+            if (rx > MM(1)) s = q16_div(depth, rx);
+            if (q16_abs(ry) > MM(1) && (s < 0 || q16_div(hw, q16_abs(ry)) < s))
+                s = q16_div(hw, q16_abs(ry));
+            if (s < 0) { /* the opponent on the goal centre: straight out */
+                t->x = q16_add(-MIROSOT_HALF_LENGTH, depth);
+                t->y = 0;
+            } else {
+                t->x = q16_add(-MIROSOT_HALF_LENGTH, q16_mul(s, rx));
+                t->y = q16_mul(s, ry);
+            }
         }
     }
 }
@@ -339,7 +361,7 @@ static void keep_out(const mirosot_world_t *w, int32_t player, mirosot_target_t 
     if (action == MIROSOT_ACTION_MARK || (!me_in && (inside >= 2 || nearer_out))
         || (me_in && inside >= 2 && nearer_in))
         keep_out_of_area(me, t, MIROSOT_PENALTY_AREA_DEPTH, MIROSOT_PENALTY_AREA_HALF_WIDTH,
-                         MM(40));
+                         MM(100));
 }
 
 void mirosot_skill_wheels(const mirosot_world_t *w, int32_t player, int32_t action,

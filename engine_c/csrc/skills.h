@@ -51,13 +51,13 @@ enum {
     MIROSOT_SKILL_DRIBBLE_SPEED = 11,     /* mm/s; default 900 */
     MIROSOT_SKILL_DRIBBLE_AVOID = 12,     /* mm: opponents nearer steer the dribble; default 250 */
     MIROSOT_SKILL_DRIBBLE_AHEAD = 13,     /* mm ahead of the ball to aim; default 250 */
-    MIROSOT_SKILL_PASS_LEAD = 14,         /* mm ahead of the receiver; default 100 */
+    MIROSOT_SKILL_PASS_LEAD = 14,         /* mm ahead of the receiver along its heading; default 0 */
     MIROSOT_SKILL_PASS_SPEED = 15,        /* mm/s; default 1500 */
     MIROSOT_SKILL_INTERCEPT_SPEED = 16,   /* mm/s, also the assumed robot speed; default 1500 */
     MIROSOT_SKILL_INTERCEPT_HORIZON = 17, /* s; default 2 */
     MIROSOT_SKILL_CLEAR_SPEED = 18,       /* mm/s; default 2000 */
     MIROSOT_SKILL_CLEAR_REACH = 19,       /* mm from the ball to the clear aim point; default 400 */
-    MIROSOT_SKILL_MARK_FRACTION = 20,     /* of the way opponent -> home goal; default 0.35 */
+    MIROSOT_SKILL_MARK_FRACTION = 20,     /* of the way opponent -> home goal; default 0.6 */
     MIROSOT_SKILL_MARK_SPEED = 21,        /* mm/s; default 1500 */
     MIROSOT_SKILL_MARK_TAKEN = 22,        /* mm: an opponent this near another player is marked; default 150 */
     MIROSOT_SKILL_KEEPER_ARC_BACK = 23,   /* mm behind the goal line of the arc centre; default 300 */
@@ -76,7 +76,9 @@ enum {
     MIROSOT_SKILL_AVOID_CLEARANCE = 36,   /* mm kept from other robots on the way; default 110 */
     MIROSOT_SKILL_KEEPER_HOLD_FRAMES = 37, /* frames the keeper may stay at a ball in its area; default 300 */
     MIROSOT_SKILL_KICK_HEADING = 38,      /* rad of heading error still pushing; default 0.3 */
-    MIROSOT_SKILL_USED = 39               /* slots 39..47 are reserved */
+    MIROSOT_SKILL_KEEPER_K_RHO = 39,      /* 1/s, the keeper's distance gain; default 12 */
+    MIROSOT_SKILL_KEEPER_CLEAR_MARGIN = 40, /* mm round the goal area where the keeper clears a ball at rest; default 130 */
+    MIROSOT_SKILL_USED = 41               /* slots 41..47 are reserved */
 };
 
 typedef struct {

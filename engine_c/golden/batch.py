@@ -8,7 +8,7 @@ from engine_c.golden.ballfilter import SPEED_LIMIT
 from engine_c.golden.engine import Engine
 from engine_c.golden.features import Ball, mirosot_features_all
 from engine_c.golden.fis import fis_fire
-from engine_c.golden.fixed import q16_clamp
+from engine_c.golden.fixed import q16_clamp, q16_round_to_int
 from engine_c.golden.frame import (
     GS_PLAY,
     GS_STOP,
@@ -18,10 +18,17 @@ from engine_c.golden.frame import (
     mirosot_frame_sanitize,
 )
 from engine_c.golden.keeper import mirosot_keeper_wheels
-from engine_c.golden.motion import mirosot_motion_limit
+from engine_c.golden.motion import Stuck, mirosot_motion_limit, mirosot_stuck_apply
 from engine_c.golden.policy import PARAM_RULE_PRUNE
 from engine_c.golden.setplay import mirosot_setplay_wheels
-from engine_c.golden.skills import World, mirosot_skill_wheels
+from engine_c.golden.skills import (
+    RECOVER_FRAMES,
+    RECOVER_SPEED,
+    STUCK_FRAMES,
+    STUCK_MOVE,
+    World,
+    mirosot_skill_wheels,
+)
 
 Ints = Sequence[int]
 
@@ -55,8 +62,10 @@ def mirosot_batch_rule_strengths(e: Engine, s: Sequence[Ints]) -> list[list[int]
 
 
 def mirosot_batch_skill_commands(
-    e: Engine, ball, ball_v, ours, theirs, actions, game_state=None, prev=None
+    e: Engine, ball, ball_v, ours, theirs, actions, game_state=None, prev=None, stuck=None
 ) -> list[list[list[int]]]:
+    """stuck: None, or the (B, 5, 5) state rows [ax, ay, still, recover, dir] of the stuck
+    detector (batch.h), a mutable nested list updated in place."""
     out = []
     for i in range(len(ball)):
         gs = GS_PLAY if game_state is None else int(game_state[i])
@@ -72,6 +81,19 @@ def mirosot_batch_skill_commands(
                 q.append(mirosot_keeper_wheels(w))
             else:
                 q.append(mirosot_skill_wheels(w, r, int(actions[i][r])))
+        if stuck is not None and f.game_state != GS_STOP:  # the step's stuck detector
+            v = e.sp.v
+            for r in range(ROBOTS):
+                row = stuck[i][r]
+                st = Stuck(ax=int(row[0]), ay=int(row[1]), still=int(row[2]),
+                           recover=int(row[3]), dir=int(row[4]))
+                pushed = [int(prev[i][r][0]), int(prev[i][r][1])] if prev is not None else [0, 0]
+                wr = list(q[r])
+                mirosot_stuck_apply(st, f.ours[r], pushed, q16_round_to_int(v[STUCK_FRAMES]),
+                                    v[STUCK_MOVE], q16_round_to_int(v[RECOVER_FRAMES]),
+                                    v[RECOVER_SPEED], wr)
+                q[r] = (wr[0], wr[1])
+                row[:] = [st.ax, st.ay, st.still, st.recover, st.dir]
         world = []
         for r in range(ROBOTS):
             row = []

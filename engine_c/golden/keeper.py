@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from engine_c.golden.fixed import (
     Q16_HALF_PI,
     q16_abs,
@@ -26,7 +28,9 @@ from engine_c.golden.skills import (
     CLEAR_REACH,
     KEEPER_ARC_BACK,
     KEEPER_ARC_RADIUS,
+    KEEPER_CLEAR_MARGIN,
     KEEPER_CLEAR_SPEED,
+    KEEPER_K_RHO,
     KEEPER_SPEED,
     KEEPER_Y_LIMIT,
     World,
@@ -44,7 +48,11 @@ def mirosot_keeper_target(w: World) -> Target:
     speed = q16_hypot(b.vx, b.vy)
     y_star = b.y
     ylim = v[KEEPER_Y_LIMIT]
-    if ball_in_goal_area(b.x, b.y) and speed < w.fp.rest_speed:
+    margin = v[KEEPER_CLEAR_MARGIN]
+    # at rest in the goal area or just outside it, where the field players may not go
+    if (b.x <= q16_add(q16_add(-HALF_LENGTH, GOAL_AREA_DEPTH), margin)
+            and q16_abs(b.y) <= q16_add(GOAL_AREA_HALF_WIDTH, margin)
+            and speed < w.fp.rest_speed):
         _, ux, uy = geom_unit(q16_add(b.x, HALF_LENGTH), b.y)
         ax = q16_add(b.x, q16_mul(v[CLEAR_REACH], ux))
         ay = q16_add(b.y, q16_mul(v[CLEAR_REACH], uy))
@@ -69,7 +77,10 @@ def mirosot_keeper_target(w: World) -> Target:
 def mirosot_keeper_wheels(w: World) -> tuple[int, int]:
     if not w.frame.ours[0].seen:
         return 0, 0
-    return mirosot_motion_drive(w.sp.motion, w.frame.ours[0], mirosot_keeper_target(w))
+    t = mirosot_keeper_target(w)
+    # the keeper's own distance gain (keeper.c)
+    m = dataclasses.replace(w.sp.motion, k_rho=w.sp.v[KEEPER_K_RHO])
+    return mirosot_motion_drive(m, w.frame.ours[0], t)
 
 
 KEEPER_HOLD_REACH = 100 * 65536

@@ -55,9 +55,10 @@ ACTION_NONE, SHOOT, DRIBBLE, PASS, INTERCEPT, CLEAR, MARK = range(7)
     CLEAR_SPEED, CLEAR_REACH, MARK_FRACTION, MARK_SPEED, MARK_TAKEN, KEEPER_ARC_BACK,
     KEEPER_ARC_RADIUS, KEEPER_SPEED, KEEPER_Y_LIMIT, KEEPER_CLEAR_SPEED, SETPLAY_SPEED,
     SETPLAY_KICK_GAP, KICK_THROUGH, BALL_DECEL, STUCK_FRAMES, STUCK_MOVE, RECOVER_FRAMES,
-    RECOVER_SPEED, AVOID_CLEARANCE, KEEPER_HOLD_FRAMES, KICK_HEADING,
-) = range(39)  # fmt: skip
-SKILL_USED = 39
+    RECOVER_SPEED, AVOID_CLEARANCE, KEEPER_HOLD_FRAMES, KICK_HEADING, KEEPER_K_RHO,
+    KEEPER_CLEAR_MARGIN,
+) = range(41)  # fmt: skip
+SKILL_USED = 41
 
 SLOT_NAMES = (
     "posture_w", "motion_k_rho", "motion_k_alpha", "motion_half_base", "motion_arrive",
@@ -67,15 +68,17 @@ SLOT_NAMES = (
     "mark_fraction", "mark_speed", "mark_taken", "keeper_arc_back", "keeper_arc_radius",
     "keeper_speed", "keeper_y_limit", "keeper_clear_speed", "setplay_speed", "setplay_kick_gap",
     "kick_through", "ball_decel", "stuck_frames", "stuck_move", "recover_frames",
-    "recover_speed", "avoid_clearance", "keeper_hold_frames", "kick_heading",
+    "recover_speed", "avoid_clearance", "keeper_hold_frames", "kick_heading", "keeper_k_rho",
+    "keeper_clear_margin",
 )  # fmt: skip
 
 _DEFAULT_VALUES = (
-    100, 4, 10, 33, 15, 6, 90, 25, 1200, 2000, 60, 900, 250, 250, 100, 1500, 1500, 2, 2000, 400,
+    100, 4, 10, 33, 15, 6, 90, 25, 1200, 2000, 60, 900, 250, 250, 0, 1500, 1500, 2, 2000, 400,
     None, 1500, 150, 300, 360, 1500, 170, 1500, 1300, 60, 250, 400, 20, 20, 30, 800, 110, 300,
 )  # fmt: skip
-SKILL_DEFAULTS = ([22938 if v is None else v * 65536 for v in _DEFAULT_VALUES]
-                  + [19661] + [0] * 9)  # kick_heading 0.3 rad
+SKILL_DEFAULTS = ([39322 if v is None else v * 65536 for v in _DEFAULT_VALUES]  # mark_fraction 0.6
+                  + [19661, 12 * 65536, 130 * 65536]  # kick_heading 0.3 rad, keeper_k_rho 12,
+                  + [0] * 7)  # keeper_clear_margin 130 mm
 
 
 @dataclass
@@ -232,11 +235,12 @@ CLEAR_SIN = (0, 37590, -37590, 61584, -61584)
 def clear(w: World, me: Robot, speed: int) -> Target:
     bx, by = w.ball.x, w.ball.y
     reach = w.sp.v[CLEAR_REACH]
+    behind = w.sp.v[KICK_BEHIND]
     ylim = q16_sub(HALF_WIDTH, ROBOT_HALF)
     _, ux, uy = geom_unit(q16_add(bx, HALF_LENGTH), by)
     ax = along(bx, reach, ux)
     ay = q16_clamp(along(by, reach, uy), q16_neg(ylim), ylim)
-    best_ofi = -1
+    cands = []  # (ofi, px, py) of the turns that still go up the field
     for c, s in zip(CLEAR_COS, CLEAR_SIN, strict=True):
         cx = q16_sub(q16_mul(ux, c), q16_mul(uy, s))
         cy = q16_add(q16_mul(ux, s), q16_mul(uy, c))
@@ -244,11 +248,18 @@ def clear(w: World, me: Robot, speed: int) -> Target:
             continue
         px = along(bx, reach, cx)
         py = q16_clamp(along(by, reach, cy), q16_neg(ylim), ylim)
-        o = mirosot_ofi(w.fp, w.frame.theirs, bx, by, px, py)
-        if o > best_ofi:
-            best_ofi, ax, ay = o, px, py
+        cands.append((mirosot_ofi(w.fp, w.frame.theirs, bx, by, px, py), px, py))
+    best_ofi = max((o for o, _, _ in cands), default=-1)
+    nearest = INT32_MAX
+    # of those at least half as open as the most open, the nearest line-up point
+    for o, px, py in cands:
+        if o < c_div(best_ofi, 2):
+            continue
+        _, cx, cy = geom_unit(q16_sub(px, bx), q16_sub(py, by))
+        d = geom_dist(me.x, me.y, along(bx, q16_neg(behind), cx), along(by, q16_neg(behind), cy))
+        if d < nearest:
+            nearest, ax, ay = d, px, py
     return kick_within(w, me, ax, ay, speed, 2 * w.sp.v[KICK_ALIGN], 2 * w.sp.v[KICK_HEADING])
-
 
 def mark(w: World, player: int) -> Target:
     v = w.sp.v
@@ -277,13 +288,20 @@ def mark(w: World, player: int) -> Target:
     )
     t.heading = q16_atan2(q16_neg(oy), q16_sub(-HALF_LENGTH, ox))
     t.use_heading = 1
-    reach = q16_add(ROBOT_HALF, 40 * 65536)
-    edge = q16_add(q16_add(-HALF_LENGTH, PENALTY_AREA_DEPTH), reach)
-    run = q16_add(ox, HALF_LENGTH)
-    if (t.x < edge and q16_abs(t.y) < q16_add(PENALTY_AREA_HALF_WIDTH, reach) and ox > edge
-            and run > 0):
-        t.y = q16_mul(oy, q16_div(q16_add(edge, HALF_LENGTH), run))
-        t.x = edge
+    # out of the grown penalty area along the line goal -> opponent (skills.c)
+    reach = q16_add(ROBOT_HALF, 100 * 65536)
+    depth = q16_add(PENALTY_AREA_DEPTH, reach)
+    hw = q16_add(PENALTY_AREA_HALF_WIDTH, reach)
+    rx, ry, s = q16_add(ox, HALF_LENGTH), oy, -1
+    if t.x < q16_add(-HALF_LENGTH, depth) and q16_abs(t.y) < hw:
+        if rx > 65536:
+            s = q16_div(depth, rx)
+        if q16_abs(ry) > 65536 and (s < 0 or q16_div(hw, q16_abs(ry)) < s):
+            s = q16_div(hw, q16_abs(ry))
+        if s < 0:  # the opponent on the goal centre: straight out
+            t.x, t.y = q16_add(-HALF_LENGTH, depth), 0
+        else:
+            t.x, t.y = q16_add(-HALF_LENGTH, q16_mul(s, rx)), q16_mul(s, ry)
     return t
 
 
@@ -336,7 +354,7 @@ def keep_out(w: World, player: int, t: Target, action: int) -> None:
             nearer_out = True
     if (action == MARK or (not me_in and (inside >= 2 or nearer_out))
             or (me_in and inside >= 2 and nearer_in)):
-        keep_out_of_area(me, t, PENALTY_AREA_DEPTH, PENALTY_AREA_HALF_WIDTH, 40 * 65536)
+        keep_out_of_area(me, t, PENALTY_AREA_DEPTH, PENALTY_AREA_HALF_WIDTH, 100 * 65536)
 
 
 def mirosot_skill_wheels(w: World, player: int, action: int) -> tuple[int, int]:
