@@ -19,6 +19,9 @@ def register(commands: Any, bench: Any) -> None:
     _register_bench_train(bench)
     _register_bench_skills(bench)
     _register_export_eval(commands)
+    from host_trainer.ablate import register_bench as register_bench_ablations
+
+    register_bench_ablations(bench)
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -54,7 +57,10 @@ def _register_export_eval(commands: Any) -> None:
     ex.set_defaults(func=_export)
     ev = commands.add_parser("eval", help="play full matches with the C engine vs the tiers")
     ev.add_argument("--tables", default="default", help="table file, or 'default'")
-    ev.add_argument("--opponent", default="all", help="tier1..tier4 or all")
+    ev.add_argument("--opponent", default="all",
+                    help="tier1..tier4, expert (the expert rule base on the C engine), "
+                         "tables:PATH (the C engine on a table file), a comma-separated "
+                         "list of these, or all (the four tiers)")
     ev.add_argument("--matches", type=int, default=20, help="matches per opponent")
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--seconds", type=float, default=None,

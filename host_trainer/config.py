@@ -14,6 +14,9 @@ from pathlib import Path
 from typing import Any
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
+ENGINE_OPPONENTS = ("expert", "self")
+"""Curriculum entries beyond the scripted tiers: the expert rule base run by the C engine,
+and self-play against a frozen snapshot of the run's own tables (host_trainer/curriculum.py)."""
 
 
 @dataclass
@@ -48,6 +51,13 @@ class TrainConfig:
     """Temperature at the last trial; geometric interpolation in between."""
     n_joint_teammates: int = 3
     """Teammates in each agent's joint action, 0..3 (the paper: all of them, 3)."""
+    teammate_prediction: str = "pnn"
+    """How Eq 12-13 weight the teammates' actions: 'pnn' (the PNN's posteriors, the paper)
+    or 'uniform' (1/6 each, the ablation without prediction: the PNN is then neither
+    trained nor consulted, so the exported tables carry no PNN samples and no class
+    counts, and the engine's posteriors fall back to uniform as well; with no prediction
+    the updated joint action holds the actions the teammates took, as
+    joint_action_source = 'actual')."""
     selection: str = "eq26"
     """'eq26': nearest action to the defuzzified Eq 15 output; 'qmax': argmax of Eq 16."""
     next_value: str = "expected"
@@ -57,7 +67,14 @@ class TrainConfig:
     rule_prune: float = 0.001
     """Un-normalised rule strengths below this are zero (the engine's table threshold)."""
     initial_q: float = 0.0
-    """Initial value of every q."""
+    """Initial value of every q (with initial_policy 'expert': of every non-expert entry)."""
+    initial_policy: str = "zero"
+    """'zero': every q starts at initial_q; 'expert': warm start from the expert rule base
+    (engine_c/data/expert.rules), each rule's expert consequent starts at initial_expert_q
+    for every teammate joint action, the other own actions at initial_q - with selection
+    'qmax' the untrained team then decides exactly as the expert team (docs/training.md)."""
+    initial_expert_q: float = 1.0
+    """q of each rule's expert consequent at trial 0 when initial_policy = 'expert'."""
     pnn_sigma: float = 0.3
     """PNN smoothing coefficient sigma (Eq 4)."""
     pnn_max_per_class: int = 64
@@ -97,7 +114,11 @@ class TrainConfig:
     sharing_period: int = 5
     """Policy sharing (Eq 34) every P trials; 0 = off."""
     curriculum: list[str] = field(default_factory=lambda: list(TIERS))
-    """Opponent tiers in order, weak to strong."""
+    """Opponents in order, weak to strong: tier1..tier4, 'expert' (the expert rule base run
+    by the C engine) and 'self' (a frozen snapshot of this run's own tables)."""
+    selfplay_period: int = 10
+    """A 'self' opponent plays the tables of the last multiple of this many trials (the
+    snapshot is refreshed every selfplay_period trials and kept in the checkpoint)."""
     promote_win_rate: float = 0.6
     """Promotion to the next tier when the last evaluation period's win rate reaches this."""
     promote_min_trials: int = 10
@@ -125,7 +146,7 @@ class TrainConfig:
                 "pnn_max_per_class": (1, 64), "pnn_relabel_period": (0, None),
                 "sharing_period": (0, None), "promote_min_trials": (0, None),
                 "eval_period": (1, None), "checkpoint_period": (1, None),
-                "workers": (0, 4096)}  # fmt: skip
+                "workers": (0, 4096), "selfplay_period": (1, None)}  # fmt: skip
         for name, (low, high) in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):
@@ -138,6 +159,7 @@ class TrainConfig:
                   "lr_start": (0.0, 1.0, False), "lr_end": (0.0, 1.0, False),
                   "temperature_start": (0.0, None, False), "temperature_end": (0.0, None, False),
                   "rule_prune": (0.0, 1.0, True), "initial_q": (None, None, True),
+                  "initial_expert_q": (None, None, True),
                   "pnn_sigma": (0.0, None, False), "pnn_add_threshold": (None, None, True),
                   "pnn_lambda1": (0.0, None, False), "pnn_lambda2": (0.0, None, False),
                   "pnn_loss_rate": (0.0, 1.0, False), "reward_score": (0.0, None, True),
@@ -160,13 +182,15 @@ class TrainConfig:
                 raise ValueError(f"{name} must be <= {high}, got {v}")
         choices = {"trace_kind": ("replacing", "accumulating"), "selection": ("eq26", "qmax"),
                    "next_value": ("expected", "max"),
-                   "joint_action_source": ("predicted", "actual")}  # fmt: skip
+                   "joint_action_source": ("predicted", "actual"),
+                   "teammate_prediction": ("pnn", "uniform"),
+                   "initial_policy": ("zero", "expert")}  # fmt: skip
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
                 raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if (not isinstance(self.curriculum, list) or not self.curriculum
-                or any(t not in TIERS for t in self.curriculum)):
-            raise ValueError(f"curriculum must be a non-empty list of {TIERS}, "
+                or any(t not in TIERS + ENGINE_OPPONENTS for t in self.curriculum)):
+            raise ValueError(f"curriculum must be a non-empty list of {TIERS + ENGINE_OPPONENTS}, "
                              f"got {self.curriculum!r}")
         if self.workers > self.matches:
             raise ValueError(f"workers must be <= matches ({self.matches}): every worker plays "

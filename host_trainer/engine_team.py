@@ -132,3 +132,47 @@ class EngineTeam:
         self.log.posteriors.append(np.array([[post[i][k] for k in range(6)]
                                              for i in range(4)]) / Q16)
         self.log.actions.append(np.array(self.last_actions[match, 1:5], dtype=np.int64))
+
+
+# --- engine-run opponents: the expert rule base, self-play snapshots, any table file --------
+
+TABLES_PREFIX = "tables:"
+
+
+def expert_consequents() -> np.ndarray:
+    """(729,) the expert rule base's consequent action (1..6) of every rule, compiled now
+    from engine_c/data/expert.rules (engine_c.rules)."""
+    from engine_c.rules import compile_rules, expert_text
+
+    return np.asarray(compile_rules(expert_text()), dtype=np.int64)
+
+
+def expert_tables() -> bytes:
+    """The expert team's tables, compiled from expert.rules as engine_c/make_default.py
+    does (one-hot q values, q-max selection). Not engine_c/data/default.bin: the packaged
+    default may become a learned team, the expert opponent stays the rule base."""
+    from engine_c.make_default import default_table_bytes
+
+    return default_table_bytes()
+
+
+def opponent_team(spec: str, limits: object, fps: float,
+                  self_tables: bytes | None = None) -> object:
+    """A `sim.team.Team` for an opponent name: tier1..tier4 (scripted, sim.opponents),
+    'expert' (the expert rule base on the C engine), 'self' (the C engine on
+    `self_tables`, a frozen snapshot of the learner) or 'tables:PATH' (the C engine on
+    the table file PATH). The engine-run ones play the away side from their own view."""
+    from sim.opponents import make_team
+
+    if spec == "expert":
+        return EngineTeam(expert_tables(), name="expert")
+    if spec == "self":
+        if self_tables is None:
+            raise ValueError("the 'self' opponent needs the snapshot tables (self_tables)")
+        return EngineTeam(self_tables, name="self")
+    if spec.startswith(TABLES_PREFIX):
+        path = Path(spec[len(TABLES_PREFIX):])
+        if not path.is_file():
+            raise ValueError(f"opponent table file {path} does not exist")
+        return EngineTeam(path, name=spec)
+    return make_team(spec, limits=limits, fps=fps)

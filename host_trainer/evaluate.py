@@ -1,7 +1,13 @@
 """Evaluation matches: our team run by the C engine exactly as on site, against the tiers.
 
-`mirosot eval --tables team.bin|default --opponent tier1|..|tier4|all --matches N
---seed S [--seconds SECS] [--json]`
+`mirosot eval --tables team.bin|default --opponent tier1|..|tier4|expert|tables:PATH|all
+--matches N --seed S [--seconds SECS] [--json]`
+
+Opponents: the scripted tiers (`all` = the four), `expert` (the expert rule base,
+engine_c/data/expert.rules, run by the C engine: host_trainer.engine_team.expert_tables)
+and `tables:PATH` (the C engine on any table file), the engine teams playing the away
+side from their own vision view, exactly as our team plays the home side. A
+comma-separated list plays several (`--opponent tier4,expert`).
 
 For each opponent the N matches are one batch of the simulator (one `engine_c.Engine`
 per match, `host_trainer.engine_team.EngineTeam`), full matches (2 x 5 min) unless
@@ -38,7 +44,7 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import DecisionLog, EngineTeam
+from host_trainer.engine_team import TABLES_PREFIX, DecisionLog, EngineTeam, opponent_team
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
 SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}
@@ -62,12 +68,23 @@ def resolve_tables(spec: str | Path | bytes) -> bytes:
 
 
 def resolve_opponents(spec: str) -> list[str]:
+    """'all' -> the four tiers; else a comma-separated list of tier1..tier4, 'expert' (the
+    expert rule base on the C engine) and 'tables:PATH' (the C engine on a table file)."""
     if spec == "all":
         return list(TIERS)
     names = [s.strip() for s in spec.split(",") if s.strip()]
-    bad = [n for n in names if n not in TIERS]
+    bad = [n for n in names if n not in (*TIERS, "expert") and not n.startswith(TABLES_PREFIX)]
     if not names or bad:
-        raise ValueError(f"unknown opponent {spec!r}; use one of {TIERS} or 'all'")
+        raise ValueError(f"unknown opponent {spec!r}; use one of {TIERS}, 'expert', "
+                         f"'{TABLES_PREFIX}PATH' or 'all'")
+    for n in names:
+        if n.startswith(TABLES_PREFIX):
+            path = Path(n[len(TABLES_PREFIX):])
+            if not path.is_file():
+                raise ValueError(f"opponent table file {path} does not exist")
+            import engine_c
+
+            engine_c.Engine(path.read_bytes())  # TableError with the loader's reason
     return names
 
 
@@ -93,7 +110,6 @@ def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
     from sim.config import SimConfig, VisionConfig
     from sim.drive import DriveLimits
     from sim.match import Recording, derive_seeds
-    from sim.opponents import make_team
     from sim.stats import MatchStats
     from sim.team import last_actions
     from sim.vision import VisionModel
@@ -112,7 +128,7 @@ def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
     world = World(config, b, world_seed)
     eyes = VisionModel(VisionConfig(), b, vision_seed)
     home = EngineTeam(tables, name="engine", record_decisions=True)
-    away = make_team(opponent, limits=DriveLimits.from_config(config), fps=config.fps)
+    away = opponent_team(opponent, DriveLimits.from_config(config), config.fps)
     home.reset(b, home_seed)
     away.reset(b, away_seed)
     stats = MatchStats(b)

@@ -141,25 +141,33 @@ def q_scale(q: np.ndarray) -> float:
     return Q_TARGET / top if top > 0.0 else 1.0
 
 
-def export_tables(run_dir: str | Path, compact: bool = False,
-                  scale_q: bool = True) -> tuple[bytes, dict[str, Any]]:
-    """(table bytes, a summary of what was exported) for a run's checkpoint."""
+def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool = False,
+                      scale_q: bool = True) -> tuple[bytes, float]:
+    """(table bytes, q scale) of a learning state: the four agents' q (4, 729, 6, 6^m)
+    and the PNN, as the module docstring describes (also the self-play snapshot)."""
     import engine_c
     from engine_c.tables import build_tables, read_tables
 
-    run = load_run(run_dir)
-    cfg = run.config
     base = read_tables(engine_c.default_tables())
-    cons = run.consequents()
-    shared = run.shared_q
+    shared = q.mean(axis=0)
+    cons = greedy_consequents(shared, default_consequents())
     scale = q_scale(shared) if scale_q and not compact else 1.0
     data = build_tables(
         cons, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c, params=table_params(cfg),
         q_values=None if compact else (scale * shared).reshape(729, -1),
         n_joint_teammates=cfg.n_joint_teammates,
-        pnn_samples=run.pnn.stored(), pnn_class_counts=[int(v) for v in run.pnn.class_count],
-        pnn_losses=[float(v) for v in run.pnn.losses()], pnn_max_per_class=cfg.pnn_max_per_class)
-    constant = shared.reshape(729, -1)
+        pnn_samples=pnn.stored(), pnn_class_counts=[int(v) for v in pnn.class_count],
+        pnn_losses=[float(v) for v in pnn.losses()], pnn_max_per_class=cfg.pnn_max_per_class)
+    return data, scale
+
+
+def export_tables(run_dir: str | Path, compact: bool = False,
+                  scale_q: bool = True) -> tuple[bytes, dict[str, Any]]:
+    """(table bytes, a summary of what was exported) for a run's checkpoint."""
+    run = load_run(run_dir)
+    cfg = run.config
+    data, scale = tables_from_state(cfg, run.q, run.pnn, compact, scale_q)
+    constant = run.shared_q.reshape(729, -1)
     summary = {
         "run": str(run.run_dir), "trial": run.trial, "form": "compact" if compact else "full",
         "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest(),

@@ -200,10 +200,13 @@ class WorkerCore:
         self.engine = engine_c.Engine()
         self.rng = worker_rng(cfg.seed, index, workers)
 
-    def run(self, trial: int, tier: str, lr: float, temperature: float) -> dict[str, Any]:
-        """Play and learn this worker's share of trial `trial`; its TrialStats as a dict."""
+    def run(self, trial: int, tier: str, lr: float, temperature: float,
+            opponent_tables: bytes | None = None) -> dict[str, Any]:
+        """Play and learn this worker's share of trial `trial` (a 'self' opponent plays
+        `opponent_tables`); its TrialStats as a dict."""
         seeds = worker_seeds(self.seed, trial, self.index, self.workers)
-        stats = run_trial(self.learner, self.engine, tier, seeds, lr, temperature, self.rng)
+        stats = run_trial(self.learner, self.engine, tier, seeds, lr, temperature, self.rng,
+                          opponent_tables)
         return asdict(stats)
 
     def q(self) -> np.ndarray:
@@ -233,8 +236,8 @@ class WorkerPool(Protocol):
 
     workers: int
 
-    def run_trial(self, trial: int, tier: str, lr: float, temperature: float
-                  ) -> list[dict[str, Any]]: ...
+    def run_trial(self, trial: int, tier: str, lr: float, temperature: float,
+                  opponent_tables: bytes | None = None) -> list[dict[str, Any]]: ...
 
     def states(self) -> Iterator[tuple[np.ndarray, PNNState]]: ...
 
@@ -357,9 +360,10 @@ class ProcessPool:
             raise first_error
         return replies
 
-    def run_trial(self, trial: int, tier: str, lr: float, temperature: float
-                  ) -> list[dict[str, Any]]:
-        spec = {"trial": trial, "tier": tier, "lr": lr, "temperature": temperature}
+    def run_trial(self, trial: int, tier: str, lr: float, temperature: float,
+                  opponent_tables: bytes | None = None) -> list[dict[str, Any]]:
+        spec = {"trial": trial, "tier": tier, "lr": lr, "temperature": temperature,
+                "opponent_tables": opponent_tables}
         return self._all("run", [spec] * self.workers)
 
     def states(self) -> Iterator[tuple[np.ndarray, PNNState]]:
@@ -429,7 +433,7 @@ class ParallelTrainer(Trainer):
         meta = {"config": self.cfg.to_dict(), "trial": self.trial, "rng": rngs[0],
                 "workers": self.workers, "worker_rngs": rngs,
                 "curriculum": self.curriculum.state(), "period": self.period,
-                "period_trials": self.period_trials,
+                "period_trials": self.period_trials, "selfplay_trial": self.selfplay_trial,
                 "rows": json.loads(json.dumps(self.rows, allow_nan=True))}
         save_checkpoint(self.out / CHECKPOINT, self.arrays(), meta)
 
@@ -469,7 +473,7 @@ class ParallelTrainer(Trainer):
         self.last_tier = tier
         lr, temp = cfg.learning_rate(t), cfg.temperature(t)
         total: dict[str, Any] = {}
-        for part in self.pool.run_trial(t, tier, lr, temp):
+        for part in self.pool.run_trial(t, tier, lr, temp, self.opponent_tables(tier)):
             _sum_stats(total, TrialStats(**part))
         stats = TrialStats(**total)
         self.trial += 1

@@ -65,9 +65,10 @@ class RayPool:
         except self._ray.exceptions.RayError as err:
             raise RuntimeError(f"a Ray rollout worker failed: {err}") from None
 
-    def run_trial(self, trial: int, tier: str, lr: float, temperature: float
-                  ) -> list[dict[str, Any]]:
-        return self._get([a.run.remote(trial, tier, lr, temperature) for a in self._actors])
+    def run_trial(self, trial: int, tier: str, lr: float, temperature: float,
+                  opponent_tables: bytes | None = None) -> list[dict[str, Any]]:
+        return self._get([a.run.remote(trial, tier, lr, temperature, opponent_tables)
+                          for a in self._actors])
 
     def states(self) -> Iterator[tuple[np.ndarray, PNNState]]:
         refs = [a.state.remote() for a in self._actors]

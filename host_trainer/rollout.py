@@ -59,6 +59,10 @@ class Learner:
         self.cfg = cfg
         self.fq = FuzzyQ(cfg.n_joint_teammates, cfg.initial_q, cfg.selection, cfg.next_value)
         self.fq.prune = cfg.rule_prune
+        if cfg.initial_policy == "expert":
+            from host_trainer.engine_team import expert_consequents
+
+            warm_start_expert(self.fq.q, expert_consequents(), cfg.initial_expert_q)
         self.pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
                        cfg.pnn_loss_rate)
         self.rw = RewardWeights(cfg.reward_score, cfg.reward_tau, cfg.reward_possession_ratio,
@@ -66,9 +70,18 @@ class Learner:
         self.aw = AssignWeights(cfg.w_role_active, cfg.w_role_helper, cfg.w_action_success,
                                 cfg.w_action_fail, cfg.w_possession, cfg.w_no_possession)
 
+    @property
+    def learns_pnn(self) -> bool:
+        """False for `teammate_prediction = 'uniform'`: the PNN is neither trained nor used."""
+        return self.cfg.teammate_prediction == "pnn"
+
     def posteriors(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """s (N, 4, 6) -> (joint states (N, 4, 24), posteriors (N, 4, 6))."""
+        """s (N, 4, 6) -> (joint states (N, 4, 24), posteriors (N, 4, 6)): the PNN's (Eq 8),
+        or 1/6 each with `teammate_prediction = 'uniform'` (Eq 12-13 then average the
+        teammates' actions with equal weights)."""
         x = joint_states(s)
+        if not self.learns_pnn:
+            return x, np.full((*s.shape[:2], 6), 1.0 / 6.0)
         return x, self.pnn.posteriors(x.reshape(-1, x.shape[-1])).reshape(*s.shape[:2], 6)
 
     def preferred(self, x: np.ndarray, agents: np.ndarray) -> np.ndarray:
@@ -79,16 +92,30 @@ class Learner:
         return d.actions[np.arange(agents.size), agents]
 
 
+def warm_start_expert(q: np.ndarray, consequents: np.ndarray, value: float) -> None:
+    """Warm start from the expert rule base (the paper's conclusion: expert rules merged
+    with the learned rule base): q[agent, j, cons_j - 1, every teammate joint action] =
+    value for each rule j, the other own actions keep their initial q. With q-max
+    selection the aggregate sum_j alpha_bar_j q(j, a) is then initial_q + (value -
+    initial_q) x the expert vote for a, whatever the teammates' posteriors (they sum to
+    1 in Eq 12-13), so the untrained team decides as the expert team."""
+    if consequents.shape != (q.shape[1],) or consequents.min() < 1 or consequents.max() > 6:
+        raise ValueError(f"expert consequents must be {q.shape[1]} actions 1..6")
+    q[:, np.arange(q.shape[1]), consequents - 1, :] = float(value)
+
+
 def _team_view(world_xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
     return world_xy * sign.reshape(-1, *([1] * (world_xy.ndim - 1)))
 
 
 def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int], lr: float,
-              temperature: float, rng: np.random.Generator) -> TrialStats:
-    """Play and learn one trial of `cfg.trial_seconds` in `cfg.matches` matches."""
+              temperature: float, rng: np.random.Generator,
+              opponent_tables: bytes | None = None) -> TrialStats:
+    """Play and learn one trial of `cfg.trial_seconds` in `cfg.matches` matches against
+    `opponent` (a tier, 'expert', or 'self' playing `opponent_tables`)."""
+    from host_trainer.engine_team import opponent_team
     from sim.config import SimConfig, VisionConfig
     from sim.drive import DriveLimits
-    from sim.opponents import make_team
     from sim.vision import VisionModel
     from sim.world import World
 
@@ -98,7 +125,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     sim_cfg = SimConfig()
     world = World(sim_cfg, b, seeds[0])
     eyes = VisionModel(VisionConfig(), b, seeds[1])
-    opp = make_team(opponent, limits=DriveLimits.from_config(sim_cfg), fps=sim_cfg.fps)
+    opp = opponent_team(opponent, DriveLimits.from_config(sim_cfg), sim_cfg.fps,
+                        opponent_tables)
     opp.reset(b, seeds[2])
     tracker = IntervalTracker(b)
     episodes = EpisodeState(b)
@@ -146,24 +174,29 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         # Eq 17 with V(s_t+1) of this tick, then Eq 18 on the traces of the past ticks
         delta = np.where(closing, td_delta(r_acc, cfg.gamma, d.value, q_prev, lr), 0.0)
         traces.apply(fq.q, delta)
-        if closing.any():
+        if closing.any() and learner.learns_pnn:
             pnn.record_rewards(a_prev[closing], r_acc[closing])
             stats.pnn_added += pnn.add(x_prev[closing], a_prev[closing],
                                        np.nonzero(closing)[1], r_acc[closing],
                                        cfg.pnn_add_threshold)
+        if closing.any():
             stats.reward_sum += float(r_acc[closing].sum())
         pending[:] &= ~closing
         r_acc[:] = np.where(closing, 0.0, r_acc)
         if final:
             return
         traces.advance()
-        if decided.any():
+        if decided.any() and learner.learns_pnn:  # no predictor, nothing to track or count
             before = (pnn.correct, pnn.predicted)
             pnn.track(np.argmax(post, axis=-1)[decided] + 1, d.actions[decided])
             stats.pnn_correct += pnn.correct - before[0]
             stats.pnn_predicted += pnn.predicted - before[1]
             pnn.count_actions(d.actions[decided])
-            mates = None if cfg.joint_action_source == "predicted" else fq.actual_index(d.actions)
+        if decided.any():
+            # without a predictor there is no "most probable" teammate action (argmax of
+            # 1/6 would be shoot by the tie rule): the actions taken are the joint action
+            predicted = cfg.joint_action_source == "predicted" and learner.learns_pnn
+            mates = None if predicted else fq.actual_index(d.actions)
             idx = fq.joint_indices(d, mates)
             q_now = q_value(d.alpha_bar, fq.q_selected(idx))  # Eq 16
             traces.push(d.alpha_bar, idx, decided)

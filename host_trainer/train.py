@@ -113,16 +113,38 @@ class Trainer:
         self.period_trials = 0
         self.rows: list[dict[str, Any]] = []
         self.last_tier = self.curriculum.opponent(0)
+        self.selfplay_tables: bytes | None = None
+        self.selfplay_trial = -1
+
+    # --- self-play ------------------------------------------------------------------
+
+    def opponent_tables(self, opponent: str) -> bytes | None:
+        """The frozen tables a 'self' opponent plays in the trial about to start: the
+        snapshot of the current tables (the merged ones of a parallel run), re-taken when
+        there is none or it is `selfplay_period` or more trials old. None for the others."""
+        if opponent != "self":
+            return None
+        if (self.selfplay_tables is None
+                or self.trial - self.selfplay_trial >= self.cfg.selfplay_period):
+            from host_trainer.export import tables_from_state
+
+            self.selfplay_tables, _ = tables_from_state(self.cfg, self.learner.fq.q,
+                                                        self.learner.pnn)
+            self.selfplay_trial = self.trial
+        return self.selfplay_tables
 
     # --- state ----------------------------------------------------------------------
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"q": self.learner.fq.q, **self.learner.pnn.state_arrays()}
+        out = {"q": self.learner.fq.q, **self.learner.pnn.state_arrays()}
+        if self.selfplay_tables is not None:  # the self-play snapshot, as table bytes
+            out["selfplay_tables"] = np.frombuffer(self.selfplay_tables, dtype=np.uint8)
+        return out
 
     def save(self) -> None:
         meta = {"config": self.cfg.to_dict(), "trial": self.trial, "rng": rng_state(self.rng),
                 "curriculum": self.curriculum.state(), "period": self.period,
-                "period_trials": self.period_trials,
+                "period_trials": self.period_trials, "selfplay_trial": self.selfplay_trial,
                 "rows": json.loads(json.dumps(self.rows, allow_nan=True))}
         save_checkpoint(self.out / CHECKPOINT, self.arrays(), meta)
 
@@ -143,6 +165,9 @@ class Trainer:
         self.period = meta["period"]
         self.period_trials = int(meta["period_trials"])
         self.rows = meta["rows"]
+        snapshot = arrays.get("selfplay_tables")
+        self.selfplay_tables = None if snapshot is None else snapshot.tobytes()
+        self.selfplay_trial = int(meta.get("selfplay_trial", -1))
 
     # --- loop -----------------------------------------------------------------------
 
@@ -153,7 +178,7 @@ class Trainer:
         self.last_tier = tier
         lr, temp = cfg.learning_rate(t), cfg.temperature(t)
         stats = run_trial(self.learner, self.engine, tier, trial_seeds(cfg.seed, t), lr, temp,
-                          self.rng)
+                          self.rng, self.opponent_tables(tier))
         self.trial += 1
         self.curriculum.trial_done()
         _sum_stats(self.period, stats)
