@@ -135,6 +135,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     stats = TrialStats(matches=b)
     actions = np.zeros((b, 5), dtype=np.int64)
     prev = np.zeros((b, 5, 2), dtype=np.int64)
+    stuck = np.zeros((b, 5, 5), dtype=np.int32)  # the engine's stuck detectors (csrc/batch.h)
     pending = np.zeros((b, 4), dtype=bool)
     r_acc = np.zeros((b, 4))
     q_prev = np.zeros((b, 4))
@@ -219,7 +220,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
             tick(frame0, final=False)
         _, ball_v, _, _ = truth()
         wheels = engine.batch_skill_commands(  # type: ignore[attr-defined]
-            frame0.ball, ball_v, frame0.ours, frame0.theirs, actions, frame0.game_state, prev)
+            frame0.ball, ball_v, frame0.ours, frame0.theirs, actions, frame0.game_state, prev,
+            stuck=stuck)
         prev = wheels.astype(np.int64)
         commands = np.stack((wheels.astype(np.float64), opp.act(frame1)), axis=1)
         live = ~world.finished
