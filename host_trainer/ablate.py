@@ -278,9 +278,10 @@ def run_expert(out: Path, matches: int, seed: int, seconds: float,
 
 def summarise(result: dict[str, Any]) -> dict[str, Any]:
     """The table row of one variant: per-tier goal difference per match, mean win rate and
-    possession over the tiers, success rates pooled over the tiers (successful / started
-    episodes), prediction accuracy (mean over tiers; None without a predictor), training
-    decision steps/s and wall seconds."""
+    possession over the tiers, success rates pooled over the tiers (successes / attempts,
+    host_trainer.attempts; skill episodes in records made before it), prediction accuracy
+    (mean over tiers; None without a predictor), training decision steps/s and wall
+    seconds."""
     opp = result["eval"]["opponents"]
     row: dict[str, Any] = {"name": result["name"], "what": result["what"]}
     row["goal_diff_per_match"] = {t: opp[t]["goal_diff_per_match"] for t in TIERS if t in opp}
@@ -291,9 +292,10 @@ def summarise(result: dict[str, Any]) -> dict[str, Any]:
         row[key] = sum(vals) / len(vals) if vals else None
     row["success"] = {}
     for name in SUCCESS_NAMES:
-        started = sum(opp[t]["episodes"][name] for t in opp)
-        won = sum(round((opp[t]["success"][name] or 0.0) * opp[t]["episodes"][name])
-                  for t in opp)
+        # "attempts" (host_trainer.attempts); records older than it have "episodes"
+        tried = {t: opp[t].get("attempts", opp[t].get("episodes"))[name] for t in opp}
+        started = sum(tried.values())
+        won = sum(round((opp[t]["success"][name] or 0.0) * tried[t]) for t in opp)
         row["success"][name] = won / started if started else None
     cfg = result.get("config") or {}
     acc = [opp[t]["prediction_accuracy"] for t in opp if opp[t]["prediction_accuracy"] is not None]
@@ -420,7 +422,9 @@ def markdown(summary: dict[str, Any]) -> str:
         "",
         "## Skills, prediction, training cost",
         "",
-        "Success rates are pooled over the four tiers (successful / started episodes); "
+        "Success rates are pooled over the four tiers (successes / attempts, "
+        "host_trainer.attempts; successful / started skill episodes in records made "
+        "before it); "
         "prediction accuracy is the mean over the tiers ('-' without a predictor).",
         "",
         "| variant | clear % | intercept % | shoot % | pass % | prediction % "

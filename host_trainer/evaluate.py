@@ -27,10 +27,14 @@ Metrics (shares are fractions 0-1; docs/training.md "Export and evaluation"):
   player then took at that decision (and holds until the next one). A table whose
   engine runs no PNN (compact, or m = 0) is predicted with the float PNN of its stored
   samples on the engine's state variables; a table without any PNN sample gives null;
-- success: clear, intercept, shoot, pass rates by host_trainer.success (successful
-  episodes / episodes started), judged every K frames (K = the table's decision
-  period) on the actions the engines hold, as in training. An episode is a run of
-  ticks in play with the same action. null when no episode of that action started.
+- success: clear, intercept, shoot, pass rates as completions / attempts
+  (host_trainer.attempts, with host_trainer.success's criteria), judged every frame
+  from the true state on the actions our engines hold: an attempt starts when an agent
+  touches the ball under that skill (intercept: the field player nearest the ball,
+  while we do not hold it) and is followed to its outcome within
+  host_trainer.attempts.HORIZON_S even if the action changes. null without an attempt.
+  `attempts` (resolved attempts, the denominator) and `attempts_discarded` (ended by a
+  stoppage other than a goal, or by the end of the matches) per skill go alongside.
 """
 
 from __future__ import annotations
@@ -47,7 +51,7 @@ import numpy as np
 from host_trainer.engine_team import TABLES_PREFIX, DecisionLog, EngineTeam, opponent_team
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
-SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}
+SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}  # = attempts.SKILLS
 
 
 def resolve_tables(spec: str | Path | bytes) -> bytes:
@@ -104,9 +108,7 @@ def _team_view(xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
 def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
                     seconds: float | None = None, record: bool = False) -> OpponentRun:
     """Play `matches` matches of the engine team against `opponent` (see the module doc)."""
-    from engine_c.tables import read_tables
-    from host_trainer.rewards import IntervalTracker
-    from host_trainer.success import EpisodeState
+    from host_trainer.attempts import AttemptTracker, FrameEvidence
     from sim.config import SimConfig, VisionConfig
     from sim.drive import DriveLimits
     from sim.match import Recording, derive_seeds
@@ -122,7 +124,6 @@ def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
         seconds = 2.0 * config.half_seconds
     if not (np.isfinite(seconds) and 0 < seconds <= 2.0 * config.half_seconds):
         raise ValueError(f"seconds must be in (0, {2.0 * config.half_seconds:g}], got {seconds}")
-    period = max(1, int(round(read_tables(tables).params["decision_period"])))
     world_seed, vision_seed, home_seed, away_seed = derive_seeds(seed)
     b = matches
     world = World(config, b, world_seed)
@@ -132,37 +133,14 @@ def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
     home.reset(b, home_seed)
     away.reset(b, away_seed)
     stats = MatchStats(b)
-    tracker = IntervalTracker(b)
-    episodes = EpisodeState(b)
-    started_n = np.zeros(7, dtype=np.int64)
-    success_n = np.zeros(7, dtype=np.int64)
+    attempts = AttemptTracker(b, config.fps)
     recording = Recording(config.fps, home.name, away.name) if record else None
 
-    def truth() -> tuple[np.ndarray, ...]:
-        sign = world.team_sign(0)
-        return (_team_view(world.ball_pos, sign), _team_view(world.ball_vel, sign),
-                _team_view(world.robots[:, 0, :, :2], sign),
-                _team_view(world.robots[:, 1, :, :2], sign))
-
-    def judge(game_state: np.ndarray | None) -> None:
-        ev = tracker.take_evidence(*truth())
-        running = episodes.action > 0
-        ok = episodes.judge(ev) & running
-        np.add.at(success_n, episodes.action[ok], 1)
-        if game_state is None:
-            return
-        acts = home.last_actions[:, 1:5]
-        decided = (game_state == 1)[:, None] & (acts > 0)
-        started = episodes.begin(acts, decided, ev.ball_end[:, 0], tracker.owner)
-        episodes.stop(~decided)
-        np.add.at(started_n, acts[started], 1)
-
     frames = int(round(seconds * config.fps))
-    for f in range(frames):
+    for _ in range(frames):
         frame0, frame1 = eyes.observe(world)
         commands = np.stack((home.act(frame0), away.act(frame1)), axis=1)
-        if f % period == 0:
-            judge(np.asarray(frame0.game_state))
+        in_play = np.asarray(frame0.game_state) == 1
         active = ~np.asarray(world.finished, dtype=bool)
         info = world.step(commands)
         sign = world.team_sign(0)
@@ -171,12 +149,17 @@ def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
         stats.update(np.asarray(info.ball_touch),
                      np.stack((world.team_sign(0) * ball_x, world.team_sign(1) * ball_x), axis=1),
                      np.asarray(info.situation_started, dtype=bool), active)
-        tracker.update(info.goals, info.ball_touch, info.situation_started, ball_team, active)
+        attempts.update(FrameEvidence(
+            touch=np.asarray(info.ball_touch, dtype=bool), goals=np.asarray(info.goals),
+            stoppage=np.asarray(info.situation_started, dtype=bool), ball=ball_team,
+            ball_vel=_team_view(world.ball_vel, sign),
+            ours=_team_view(world.robots[:, 0, :, :2], sign),
+            actions=np.asarray(home.last_actions[:, 1:5]), in_play=in_play, live=active))
         if recording is not None:
             recording.add(world, np.stack((last_actions(home, b)[0], last_actions(away, b)[0])))
         if np.all(world.finished):
             break
-    judge(None)
+    attempts.finish()
 
     score = np.asarray(world.score)
     held = int(stats.possession_frames.sum())
@@ -188,9 +171,9 @@ def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
         "ball_in_opponent_half": float(stats.attack_half_frames[:, 0].sum()
                                        / max(int(stats.frames_per_match.sum()), 1)),
         "prediction_accuracy": prediction_accuracy(tables, home.log),
-        "success": {name: (float(success_n[a] / started_n[a]) if started_n[a] else None)
-                    for name, a in SUCCESS_ACTIONS.items()},
-        "episodes": {name: int(started_n[a]) for name, a in SUCCESS_ACTIONS.items()},
+        "success": attempts.rates(),
+        "attempts": attempts.counts("attempts"),
+        "attempts_discarded": attempts.counts("discarded"),
         "decisions": len(home.log),
     }
     return OpponentRun(metrics, home.log, recording)

@@ -66,8 +66,9 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
           f"## Table 1 ({matches} matches per opponent, "
           f"{result['seconds']:g} s each, seed {seed}, C engine as on site)", "",
           table1_markdown(result),
-          "Shares in %; success rates by host_trainer/success.py; '-' = undefined "
-          "(no episode / no prediction).", "",
+          "Shares in %; success rates = successes / attempts in the matches "
+          "(host_trainer/attempts.py, success.py's criteria); '-' = undefined "
+          "(no attempt / no prediction).", "",
           "## Quantisation", "", format_report(quant), "",
           "## Learning curves (Fig. 7-11)", ""]
     md += [f"![{name}]({name})" for name in figures]

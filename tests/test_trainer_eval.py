@@ -40,7 +40,8 @@ def test_default_tables_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert m["goal_diff_per_match"] == (m["goals_for"] - m["goals_against"]) / 2
     # the default (expert, compact) table stores no PNN sample: nothing to predict with
     assert m["prediction_accuracy"] is None
-    assert m["decisions"] > 0 and sum(m["episodes"].values()) > 0
+    assert m["decisions"] > 0 and sum(m["attempts"].values()) > 0
+    assert set(m["attempts"]) == set(m["attempts_discarded"]) == set(m["success"])
 
 
 def test_same_seed_same_result_other_seed_other_play(tmp_path: Path,
@@ -139,4 +140,4 @@ def test_play_evaluation_counts_add_up() -> None:
     assert m["goals_for"] + m["goals_against"] >= 0
     assert 0.0 <= m["win_rate"] <= 1.0
     for name, v in m["success"].items():
-        assert (v is None) == (m["episodes"][name] == 0)
+        assert (v is None) == (m["attempts"][name] == 0)
