@@ -317,10 +317,13 @@ def test_keeper_follows_the_predicted_crossing() -> None:
     f = Frame(ball_seen=1, ours=[Robot(1, -1050 * Q, 0, 0)] + [Robot()] * 4)
     ball = Ball(0, 0, -1000 * Q, -100 * Q)  # crosses x = -1100 at y = -110 mm
     t = gk.mirosot_keeper_target(gsk.World(frame=f, ball=ball, fp=ct.g.fp, sp=ct.g.sp))
-    assert t.y < -80 * Q and -1100 * Q < t.x < -1000 * Q
+    # the arc (radius = arc_back) touches the goal line at the centre, off it the keeper
+    # stands a little inside the goal mouth
+    assert t.y < -80 * Q and -1150 * Q < t.x < -1000 * Q
     t2 = gk.mirosot_keeper_target(gsk.World(frame=f, ball=Ball(0, 800 * Q, 0, 0), fp=ct.g.fp,
                                             sp=ct.g.sp))
-    assert 150 * Q < t2.y < 200 * Q and t2.x > -1100 * Q  # on the arc, inside the posts
+    # on the arc toward (goal line, y_limit 170): y = 300 * 170 / hypot(300, 170) = 148 mm
+    assert 120 * Q < t2.y < 200 * Q and t2.x > -1200 * Q  # on the arc, inside the posts
 
 
 # --- the whole step ---------------------------------------------------------------------

@@ -61,7 +61,7 @@ enum {
     MIROSOT_SKILL_MARK_SPEED = 21,        /* mm/s; default 1500 */
     MIROSOT_SKILL_MARK_TAKEN = 22,        /* mm: an opponent this near another player is marked; default 150 */
     MIROSOT_SKILL_KEEPER_ARC_BACK = 23,   /* mm behind the goal line of the arc centre; default 300 */
-    MIROSOT_SKILL_KEEPER_ARC_RADIUS = 24, /* mm; default 360 */
+    MIROSOT_SKILL_KEEPER_ARC_RADIUS = 24, /* mm; default 300 (= arc_back: on the goal line at the centre) */
     MIROSOT_SKILL_KEEPER_SPEED = 25,      /* mm/s; default 1500 */
     MIROSOT_SKILL_KEEPER_Y_LIMIT = 26,    /* mm, largest |y| the keeper covers; default 170 */
     MIROSOT_SKILL_KEEPER_CLEAR_SPEED = 27, /* mm/s; default 1500 */

@@ -74,7 +74,7 @@ SLOT_NAMES = (
 
 _DEFAULT_VALUES = (
     100, 4, 10, 33, 15, 6, 90, 25, 1200, 2000, 60, 900, 250, 250, 0, 1500, 1500, 2, 2000, 400,
-    None, 1500, 150, 300, 360, 1500, 170, 1500, 1300, 60, 250, 400, 20, 20, 30, 800, 110, 300,
+    None, 1500, 150, 300, 300, 1500, 170, 1500, 1300, 60, 250, 400, 20, 20, 30, 800, 110, 300,
 )  # fmt: skip
 SKILL_DEFAULTS = ([39322 if v is None else v * 65536 for v in _DEFAULT_VALUES]  # mark_fraction 0.6
                   + [19661, 12 * 65536, 130 * 65536]  # kick_heading 0.3 rad, keeper_k_rho 12,
@@ -120,10 +120,9 @@ def along(p: int, k: int, u: int) -> int:
 
 
 def kick_within(w: World, me: Robot, ax: int, ay: int, kick_speed: int, align: int,
-                facing: int) -> Target:
+                facing: int, behind: int) -> Target:
     v = w.sp.v
     bx, by = w.ball.x, w.ball.y
-    behind = v[KICK_BEHIND]
     _, ux, uy = geom_unit(q16_sub(ax, bx), q16_sub(ay, by))
     rx, ry = q16_sub(me.x, bx), q16_sub(me.y, by)
     proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy))
@@ -157,7 +156,8 @@ def kick_within(w: World, me: Robot, ax: int, ay: int, kick_speed: int, align: i
 
 
 def mirosot_kick_target(w: World, me: Robot, ax: int, ay: int, kick_speed: int) -> Target:
-    return kick_within(w, me, ax, ay, kick_speed, w.sp.v[KICK_ALIGN], w.sp.v[KICK_HEADING])
+    return kick_within(w, me, ax, ay, kick_speed, w.sp.v[KICK_ALIGN], w.sp.v[KICK_HEADING],
+                       w.sp.v[KICK_BEHIND])
 
 
 def shoot(w: World, me: Robot) -> Target:
@@ -202,7 +202,7 @@ def pass_(w: World, player: int, me: Robot) -> Target:
     m = w.frame.ours[mate]
     return kick_within(  # a pass must be accurate: half the push tolerances
         w, me, along(m.x, lead, q16_cos(m.theta)), along(m.y, lead, q16_sin(m.theta)),
-        v[PASS_SPEED], c_div(v[KICK_ALIGN], 2), c_div(v[KICK_HEADING], 2),
+        v[PASS_SPEED], c_div(v[KICK_ALIGN], 2), c_div(v[KICK_HEADING], 2), v[KICK_BEHIND],
     )
 
 
@@ -235,7 +235,7 @@ CLEAR_SIN = (0, 37590, -37590, 61584, -61584)
 def clear(w: World, me: Robot, speed: int) -> Target:
     bx, by = w.ball.x, w.ball.y
     reach = w.sp.v[CLEAR_REACH]
-    behind = w.sp.v[KICK_BEHIND]
+    behind = c_div(w.sp.v[KICK_BEHIND], 3) * 2  # a clear lines up nearer: 2/3 of kick_behind
     ylim = q16_sub(HALF_WIDTH, ROBOT_HALF)
     _, ux, uy = geom_unit(q16_add(bx, HALF_LENGTH), by)
     ax = along(bx, reach, ux)
@@ -259,7 +259,8 @@ def clear(w: World, me: Robot, speed: int) -> Target:
         d = geom_dist(me.x, me.y, along(bx, q16_neg(behind), cx), along(by, q16_neg(behind), cy))
         if d < nearest:
             nearest, ax, ay = d, px, py
-    return kick_within(w, me, ax, ay, speed, 2 * w.sp.v[KICK_ALIGN], 2 * w.sp.v[KICK_HEADING])
+    return kick_within(w, me, ax, ay, speed, 2 * w.sp.v[KICK_ALIGN], 2 * w.sp.v[KICK_HEADING],
+                       behind)
 
 def mark(w: World, player: int) -> Target:
     v = w.sp.v
