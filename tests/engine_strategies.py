@@ -154,3 +154,21 @@ def golden_frame_from_c(c) -> Frame:  # noqa: ANN001
 
     return Frame(c.ball_seen, c.ball_x, c.ball_y, [rob(c.ours[i]) for i in range(5)],
                  [rob(c.theirs[i]) for i in range(5)], c.game_state, c.frame)
+
+
+def pinned_world():  # noqa: ANN201 - sim World
+    """One match in play: robot 1 facing into the top-right corner, the ball wedged
+    there in front of it (the stuck-recovery tests)."""
+    from sim.referee import Situation
+    from sim.world import World
+
+    w = World(batch=1, seed=0)
+    w.situation[:] = int(Situation.PLAY)
+    w.robots[0, 0] = [[-1040, 0, np.pi / 2], [1010, 790, np.pi / 4], [-600, -850, 0],
+                      [-300, -850, 0], [0, -850, 0]]
+    w.robots[0, 1] = [[1040, 0, np.pi / 2], [-600, 850, 0], [-300, 850, 0], [0, 850, 0],
+                      [300, 850, 0]]
+    w.ball_pos[0] = [1060, 845]  # in the corner, in front of robot 1
+    w.ball_vel[:] = 0.0
+    w.wheels[:] = 0.0
+    return w

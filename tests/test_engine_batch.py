@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from engine_strategies import INT32, Q, frames, table_bytes
+from engine_strategies import INT32, Q, frames, pinned_world, table_bytes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -204,18 +204,7 @@ def test_batch_stuck_recovery_frees_a_robot_pinned_in_a_corner() -> None:
     """Tried: the simulator, robot 1 facing into the top-right corner with the ball wedged
     there, driven for 240 frames (4 s) through the batch entry point with a stuck state
     (shoot): it gets more than 100 mm from where it was."""
-    from sim.referee import Situation
-    from sim.world import World
-
-    w = World(batch=1, seed=0)
-    w.situation[:] = int(Situation.PLAY)
-    w.robots[0, 0] = [[-1040, 0, np.pi / 2], [1010, 790, np.pi / 4], [-600, -850, 0],
-                      [-300, -850, 0], [0, -850, 0]]
-    w.robots[0, 1] = [[1040, 0, np.pi / 2], [-600, 850, 0], [-300, 850, 0], [0, 850, 0],
-                      [300, 850, 0]]
-    w.ball_pos[0] = [1060, 845]
-    w.ball_vel[:] = 0.0
-    w.wheels[:] = 0.0
+    w = pinned_world()
     e = engine_c.Engine()
     stuck = np.zeros((1, 5, 5), dtype=np.int32)
     prev = np.zeros((1, 5, 2), dtype=np.int64)

@@ -4,6 +4,7 @@ from a corner in the simulator."""
 from __future__ import annotations
 
 import numpy as np
+from engine_strategies import pinned_world
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -48,27 +49,11 @@ def test_every_skill_within_limits_and_bit_exact(world: tuple, prev: list[int]) 
         assert (np.abs(out.astype(np.int64) - p) <= accel).all()
 
 
-def _pinned_world():  # noqa: ANN202 - sim World
-    from sim.referee import Situation
-    from sim.world import World
-
-    w = World(batch=1, seed=0)
-    w.situation[:] = int(Situation.PLAY)
-    w.robots[0, 0] = [[-1040, 0, np.pi / 2], [1010, 790, np.pi / 4], [-600, -850, 0],
-                      [-300, -850, 0], [0, -850, 0]]
-    w.robots[0, 1] = [[1040, 0, np.pi / 2], [-600, 850, 0], [-300, 850, 0], [0, 850, 0],
-                      [300, 850, 0]]
-    w.ball_pos[0] = [1060, 845]  # in the corner, in front of robot 1
-    w.ball_vel[:] = 0.0
-    w.wheels[:] = 0.0
-    return w
-
-
 def test_stuck_recovery_frees_a_robot_pinned_in_a_corner() -> None:
     """Tried: robot 1 facing into the top-right corner with the ball wedged there; the engine
     plays on (its policy picks a ball skill that pushes into the corner). Within 240 frames
     (4 s) the stuck detector backs it off: it gets more than 100 mm from where it was."""
-    w = _pinned_world()
+    w = pinned_world()
     e = engine_c.Engine()
     start = w.robots[0, 0, 1, :2].copy()
     moved = 0.0
