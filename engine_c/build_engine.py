@@ -12,6 +12,7 @@ Build in place from the repo root: ``.venv/bin/python engine_c/build_engine.py``
 
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 from pathlib import Path
@@ -40,11 +41,29 @@ def cdef_region(header: str) -> str:
     return regions[0]
 
 
+def sources_sha256(csrc: Path = CSRC) -> str:
+    """sha256 over every csrc/*.c and *.h (name, NUL, bytes; sorted by name): the
+    identity of the engine sources a build was made from."""
+    digest = hashlib.sha256()
+    for entry in sorted(csrc.iterdir(), key=lambda e: e.name):
+        if entry.name.endswith((".c", ".h")):
+            digest.update(entry.name.encode() + b"\0" + entry.read_bytes())
+    return digest.hexdigest()
+
+
+# Outside the engine core (csrc has no strings or I/O): the wrapper module answers
+# which sources it was compiled from, so a match log names the library that ran, not
+# whatever sources sit on disk next to it.
+_BUILD_ID_CDEF = "const char *mirosot_build_sources_sha256(void);"
+_BUILD_ID_SOURCE = ('const char *mirosot_build_sources_sha256(void) {{ return "{sha}"; }}\n')
+
+
 def make_builder(sanitize: bool) -> FFI:
     builder = FFI()
-    builder.cdef("\n".join(cdef_region(h) for h in HEADERS))
+    builder.cdef("\n".join(cdef_region(h) for h in HEADERS) + "\n" + _BUILD_ID_CDEF)
     sources = sorted(str(p.relative_to(REPO_ROOT)) for p in CSRC.glob("*.c"))
     includes = "".join(f'#include "{h}"\n' for h in HEADERS)
+    includes += _BUILD_ID_SOURCE.format(sha=sources_sha256())
     flags = ["-std=c99", "-O2", "-Wall", "-Wextra"]
     module = "engine_c._engine_asan" if sanitize else "engine_c._engine"
     builder.set_source(

@@ -20,14 +20,13 @@ the loop in-process, frame by frame, on a fake clock.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import select
 import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from importlib import metadata, resources
+from importlib import metadata
 from typing import Any, Protocol
 
 import numpy as np
@@ -110,17 +109,17 @@ class UdpVisionSource:
 
 
 def engine_version() -> str:
-    """The engine identity written in log headers: package version + engine sources hash."""
+    """The engine identity written in log headers: package version + the sha256 of the
+    engine sources the loaded C library was compiled from (recorded at build time, so a
+    rebuilt library in an editable tree is told apart from the sources on disk)."""
+    from engine_c._ffi import ffi, lib
+
     try:
         version = metadata.version("mirosot-masrl")
     except metadata.PackageNotFoundError:
         version = "unknown"
-    digest = hashlib.sha256()
-    csrc = resources.files("engine_c").joinpath("csrc")
-    for entry in sorted(csrc.iterdir(), key=lambda e: e.name):
-        if entry.name.endswith((".c", ".h")):
-            digest.update(entry.name.encode() + b"\0" + entry.read_bytes())
-    return f"mirosot-masrl {version} engine_c-src {digest.hexdigest()[:16]}"
+    built_from = ffi.string(lib.mirosot_build_sources_sha256()).decode()
+    return f"mirosot-masrl {version} engine_c-src {built_from[:16]}"
 
 
 @dataclass

@@ -138,3 +138,13 @@ def test_html_replay(tmp_path: Path) -> None:
     MatchLogWriter(empty, b"\0" * 32, "x").close()
     with pytest.raises(ValueError, match="no vision frame"):
         write_html(empty, tmp_path / "e")
+
+
+def test_engine_version_names_the_sources_the_library_was_built_from() -> None:
+    """The log header's identity comes from the loaded library (recorded at build time),
+    and for a fresh build it is the hash of the engine sources in this tree."""
+    from engine_c.build_engine import sources_sha256
+
+    version = engine_version()
+    assert version.startswith("mirosot-masrl ")
+    assert version.endswith(f" engine_c-src {sources_sha256()[:16]}")
