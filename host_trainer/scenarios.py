@@ -22,7 +22,8 @@ Scenarios (positions in our frame, own goal at -x; all drawn from one seed):
 - ``intercept``: ball rolling at 300..1500 mm/s in a random direction from a random
   point of the inner field, agent 300..900 mm away; success = intercept criterion (we
   did not hold the ball at the start; the agent touched it and our team holds it).
-- ``clear``: ball near our goal (x -1000..-650, |y| <= 500), a tier2 attacker 250..400
+- ``clear``: ball near our goal (x -1000..-650, |y| <= 500; moved up the field out of
+  our goal area grown by a robot's reach, which is the keeper's), a tier2 attacker 250..400
   mm from the ball on its far side (the only active opponent), the agent a defender
   150..350 mm from the ball on its goal side (within 60 degrees of the ball-to-goal
   line, random heading);
@@ -53,7 +54,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host_trainer.success import CLEAR, DRIBBLE, INTERCEPT, MARK, PASS, SHOOT, EpisodeState
+from host_trainer.success import (
+    CLEAR,
+    DRIBBLE,
+    INTERCEPT,
+    MARK,
+    MARK_AREA_REACH,
+    PASS,
+    SHOOT,
+    EpisodeState,
+)
 from sim import field
 
 DECISION_FRAMES = 6  # the trainer's default decision period K (host_trainer.config)
@@ -130,6 +140,11 @@ def _intercept(rng: np.random.Generator, b: int) -> Setup:
 def _clear(rng: np.random.Generator, b: int) -> Setup:
     ours, theirs = _parked(b)
     ball = np.column_stack((rng.uniform(-1000, -650, b), rng.uniform(-500, 500, b)))
+    # not inside our goal area grown by a robot's reach: a ball there is the keeper's (a
+    # field player may not go in to clear it), so the agent could never be judged fairly
+    in_front = np.abs(ball[:, 1]) < field.GOAL_AREA_WIDTH / 2.0 + MARK_AREA_REACH
+    ball[in_front, 0] = np.maximum(
+        ball[in_front, 0], -field.HALF_LENGTH + field.GOAL_AREA_DEPTH + MARK_AREA_REACH)
     # the attacker stands on the ball's far side from our goal, facing the goal
     away = ball - np.array([-field.HALF_LENGTH, 0.0])
     away /= np.linalg.norm(away, axis=1, keepdims=True)
