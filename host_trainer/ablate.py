@@ -34,12 +34,12 @@ import hashlib
 import json
 import math
 import os
-import platform
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from host_trainer.bench import machine
 from host_trainer.config import TrainConfig
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
@@ -311,15 +311,6 @@ def summarise(result: dict[str, Any]) -> dict[str, Any]:
     row["train_cpu_s"] = None if tr is None else tr["cpu_s"]
     row["eval_wall_s"] = result["eval"]["wall_s"]
     return row
-
-
-def machine() -> dict[str, Any]:
-    from host_trainer.bench import cpu_model
-
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    return {"nproc": os.cpu_count(), "cpu_model": cpu_model(),
-            "python": platform.python_version(), "platform": platform.platform(),
-            "load_average_1min_at_start": round(load[0], 2)}
 
 
 def run_ablations(base: TrainConfig, out: str | Path, matches: int = EVAL_MATCHES,

@@ -74,12 +74,12 @@ from host_trainer.success import (
     CLEAR,
     INTERCEPT,
     OWNER_NOBODY,
-    OWNER_THEM,
     OWNER_US,
     PASS,
     SHOOT,
     cleared_away,
     crossed_mouth,
+    next_owner,
     on_target,
 )
 
@@ -241,11 +241,8 @@ class AttemptTracker:
         self._ball_end(self.age >= self.horizon, "fail")
         self._icp_end(self.icp_age >= self.horizon, "fail")
 
-        # possession as host_trainer.rewards.IntervalTracker
-        us_any, th_any = us.any(axis=1), them.any(axis=1)
-        owner = np.where(us_any & ~th_any, OWNER_US,
-                         np.where(th_any & ~us_any, OWNER_THEM, self.owner))
-        self.owner = np.where(halt[:, 0] & ~(us_any | th_any), OWNER_NOBODY, owner)
+        # possession by the same rule as host_trainer.rewards.IntervalTracker
+        self.owner = next_owner(self.owner, us.any(axis=1), them.any(axis=1), halt[:, 0])
         self.prev_ball = ball.copy()
 
     def finish(self) -> None:

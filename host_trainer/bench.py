@@ -27,25 +27,16 @@ from pathlib import Path
 from typing import Any
 
 from host_trainer.config import TrainConfig
+from sim import bench as sim_bench
 
 BENCH_CONFIG = dict(seed=0, matches=16, trial_seconds=6.0, decision_frames=6,
                     n_joint_teammates=3, sharing_period=2, pnn_relabel_period=2,
                     eval_period=2, curriculum=["tier2"])
 
 
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
 def machine() -> dict[str, Any]:
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    return {"nproc": os.cpu_count(), "cpu_model": cpu_model(),
+    return {"nproc": os.cpu_count(), "cpu_model": sim_bench.cpu_model(),
             "python": platform.python_version(), "platform": platform.platform(),
             "load_average_1min_at_start": round(load[0], 2)}
 

@@ -27,7 +27,6 @@ plain dicts of numbers and small arrays, and the q tables as raw bytes.
 
 from __future__ import annotations
 
-import json
 import multiprocessing
 import os
 import traceback
@@ -38,7 +37,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state, save_checkpoint
+from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state
 from host_trainer.config import TrainConfig
 from host_trainer.pnn import COUNT_MAX, N_ACTIONS
 from host_trainer.rollout import Learner, TrialStats, run_trial
@@ -428,14 +427,9 @@ class ParallelTrainer(Trainer):
 
     # --- state ----------------------------------------------------------------------
 
-    def save(self) -> None:
+    def rng_meta(self) -> dict[str, Any]:
         rngs = self.pool.rng_states()
-        meta = {"config": self.cfg.to_dict(), "trial": self.trial, "rng": rngs[0],
-                "workers": self.workers, "worker_rngs": rngs,
-                "curriculum": self.curriculum.state(), "period": self.period,
-                "period_trials": self.period_trials, "selfplay_trial": self.selfplay_trial,
-                "rows": json.loads(json.dumps(self.rows, allow_nan=True))}
-        save_checkpoint(self.out / CHECKPOINT, self.arrays(), meta)
+        return {"rng": rngs[0], "workers": self.workers, "worker_rngs": rngs}
 
     def load(self) -> None:
         _, meta = load_checkpoint(self.out / CHECKPOINT)

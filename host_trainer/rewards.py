@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host_trainer.success import OWNER_NOBODY, OWNER_THEM, OWNER_US, Evidence
+from host_trainer.success import OWNER_NOBODY, OWNER_THEM, OWNER_US, Evidence, next_owner
 from sim import field
 
 OWN_GOAL = np.array([-field.HALF_LENGTH, 0.0])
@@ -66,9 +66,7 @@ class IntervalTracker:
         self.pass_from[rows, self.last_ours[rows]] = True
         self.last_ours = np.where(us_any, first_us, self.last_ours)
         self.clean = np.where(them_any, False, np.where(us_any, True, self.clean))
-        owner = np.where(us_any & ~them_any, OWNER_US,
-                         np.where(them_any & ~us_any, OWNER_THEM, self.owner))
-        self.owner = np.where(situation_started & ~(us_any | them_any), OWNER_NOBODY, owner)
+        self.owner = next_owner(self.owner, us_any, them_any, situation_started)
         self.ct[:, 0] += (self.owner == OWNER_US) & live
         self.ct[:, 1] += (self.owner == OWNER_THEM) & live
         self.goals += goals

@@ -51,6 +51,15 @@ CLEAR_RULES = ("away", "half")  # issue 4's definition (default); the old oppone
 OWNER_NOBODY, OWNER_US, OWNER_THEM = -1, 0, 1
 
 
+def next_owner(owner: np.ndarray, us_any: np.ndarray, them_any: np.ndarray,
+               reset: np.ndarray) -> np.ndarray:
+    """(B,) possession after a frame: the team whose robots alone touched the ball, else
+    unchanged; nobody after a restart (`reset`) in which no robot touched it."""
+    touched = np.where(us_any & ~them_any, OWNER_US,
+                       np.where(them_any & ~us_any, OWNER_THEM, owner))
+    return np.where(reset & ~(us_any | them_any), OWNER_NOBODY, touched)
+
+
 @dataclass
 class Evidence:
     """What happened in one decision interval (team frame, robots 0..4 of ours)."""

@@ -141,8 +141,12 @@ class Trainer:
             out["selfplay_tables"] = np.frombuffer(self.selfplay_tables, dtype=np.uint8)
         return out
 
+    def rng_meta(self) -> dict[str, Any]:
+        """The random-number state a checkpoint records (the parallel runner's is per worker)."""
+        return {"rng": rng_state(self.rng)}
+
     def save(self) -> None:
-        meta = {"config": self.cfg.to_dict(), "trial": self.trial, "rng": rng_state(self.rng),
+        meta = {"config": self.cfg.to_dict(), "trial": self.trial, **self.rng_meta(),
                 "curriculum": self.curriculum.state(), "period": self.period,
                 "period_trials": self.period_trials, "selfplay_trial": self.selfplay_trial,
                 "rows": json.loads(json.dumps(self.rows, allow_nan=True))}

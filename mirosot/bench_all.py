@@ -35,6 +35,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from sim.bench import cpu_model
+
 # Arguments of a quick run: each bench at a smoke size (the whole set in 40 s on a quiet
 # 2-core machine, 90 s loaded). A bench not listed runs with its own --quick if it has one,
 # else it is skipped in a quick run (its defaults may take long).
@@ -129,17 +131,6 @@ def _version(argv: list[str]) -> str | None:
     return (done.stdout.strip() or None) if done.returncode == 0 else None
 
 
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
-            for line in cpuinfo:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "unknown"
-
-
 def machine() -> dict[str, Any]:
     """The machine the figures come from; load average, since the build VM is shared."""
     try:
@@ -148,7 +139,7 @@ def machine() -> dict[str, Any]:
         numpy_version = None
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
     return {
-        "cpu_model": _cpu_model(),
+        "cpu_model": cpu_model(),
         "cores": os.cpu_count(),
         "python": platform.python_version(),
         "gcc": _version([os.environ.get("CC", "gcc"), "-dumpfullversion", "-dumpversion"]),

@@ -69,18 +69,21 @@ def _frames_for(batch: int, budget_frames: int, least: int, most: int) -> int:
     return int(np.clip(budget_frames // batch, least, most))
 
 
-def machine() -> dict[str, Any]:
-    model = "unknown"
+def cpu_model() -> str:
+    """The CPU's model name (Linux /proc/cpuinfo), for the benchmark records."""
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
             for line in cpuinfo:
                 if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
+                    return line.split(":", 1)[1].strip()
     except OSError:
         pass
-    return {"nproc": os.cpu_count(), "cpu_model": model, "python": platform.python_version(),
-            "numpy": np.__version__}
+    return platform.processor() or platform.machine() or "unknown"
+
+
+def machine() -> dict[str, Any]:
+    return {"nproc": os.cpu_count(), "cpu_model": cpu_model(),
+            "python": platform.python_version(), "numpy": np.__version__}
 
 
 def run_benchmarks(repeats: int = 5, quick: bool = False,

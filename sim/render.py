@@ -7,6 +7,8 @@ front face (the side its heading points through) is drawn white.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -16,6 +18,7 @@ from sim import field
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 TEAM_COLOURS = ("#1f5fd6", "#f2c40f")
 BALL_COLOUR = "#ff7f0e"
@@ -98,6 +101,25 @@ def draw_state(ax: Axes, robots: np.ndarray, ball: np.ndarray) -> None:
                         linewidth=0.6, zorder=7))
 
 
+@contextmanager
+def _picture(robots: np.ndarray, ball: np.ndarray, title: str, dpi: int) -> Iterator[Figure]:
+    """A figure with the field, the robots and the ball drawn; closed on leaving."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(9.6, 7.4), dpi=dpi)
+    try:
+        draw_field(ax)
+        draw_state(ax, robots, ball)
+        if title:
+            ax.set_title(title, fontsize=11)
+        yield fig
+    finally:
+        plt.close(fig)
+
+
 def render_png(
     path: str | Path,
     robots: np.ndarray,
@@ -106,40 +128,15 @@ def render_png(
     dpi: int = 100,
 ) -> Path:
     """Write a PNG of one frame to `path` and return the path."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(9.6, 7.4), dpi=dpi)
-    try:
-        draw_field(ax)
-        draw_state(ax, robots, ball)
-        if title:
-            ax.set_title(title, fontsize=11)
+    out = Path(path)
+    with _picture(robots, ball, title, dpi) as fig:
         fig.tight_layout()
-        out = Path(path)
         fig.savefig(out, format="png")
-    finally:
-        plt.close(fig)
     return out
 
 
 def render_rgb(robots: np.ndarray, ball: np.ndarray, title: str = "", dpi: int = 60) -> np.ndarray:
     """The same picture as an RGB array `(H, W, 3)` of uint8 (the env's `rgb_array` mode)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(9.6, 7.4), dpi=dpi)
-    try:
-        draw_field(ax)
-        draw_state(ax, robots, ball)
-        if title:
-            ax.set_title(title, fontsize=11)
+    with _picture(robots, ball, title, dpi) as fig:
         fig.canvas.draw()
-        image = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-    finally:
-        plt.close(fig)
-    return image
+        return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()

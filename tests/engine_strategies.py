@@ -172,3 +172,29 @@ def pinned_world():  # noqa: ANN201 - sim World
     w.ball_vel[:] = 0.0
     w.wheels[:] = 0.0
     return w
+
+
+class CTables:
+    """Tables loaded by the C engine and by the golden model, with an initialised engine
+    on each side (`e` in C, `g` in golden), kept alive together."""
+
+    def __init__(self, data: bytes) -> None:
+        from engine_c._ffi import ffi, lib
+        from engine_c.golden import engine as ge
+        from engine_c.golden import tables as gt
+
+        self.data = data
+        self.buf = ffi.from_buffer("uint8_t[]", self.data)
+        self.t = ffi.new("mirosot_tables_t *")
+        assert lib.mirosot_tables_load(self.t, self.buf, len(self.data)) == 0
+        self.e = ffi.new("engine_t *")
+        assert lib.mirosot_engine_init(self.e, self.t) == 0
+        code, self.view = gt.mirosot_tables_load(self.data)
+        assert code == 0
+        self.g = ge.mirosot_engine_init(self.view)
+
+
+@cache
+def c_tables(kind: str) -> CTables:
+    """CTables of one `table_bytes` kind, loaded once per test session."""
+    return CTables(table_bytes(kind))

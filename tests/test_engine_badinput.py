@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from engine_strategies import frames, sequences, table_bytes
+from engine_strategies import CTables, c_tables, frames, sequences, table_bytes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -58,7 +58,7 @@ def test_wrapper_step_never_exceeds_limits(engines, frames_: list) -> None:  # n
 def test_c_step_any_int32_frame_within_limits(fs: list) -> None:
     """Raw int32 frames (every field any value) straight into the C step."""
     for kind in ("compact", "full1"):
-        t = _c_tables(kind)
+        t = c_tables(kind)
         lib.mirosot_engine_reset(t.e)
         cmd = ffi.new("mirosot_commands_t *")
         for f in fs:
@@ -77,25 +77,6 @@ def test_golden_step_any_int32_frame_within_limits(seq: list) -> None:
         assert all(abs(v) <= g.wheel_limit for row in wheels for v in row)
 
 
-class _CT:
-    def __init__(self, kind: str) -> None:
-        self.data = table_bytes(kind)
-        self.buf = ffi.from_buffer("uint8_t[]", self.data)
-        self.t = ffi.new("mirosot_tables_t *")
-        assert lib.mirosot_tables_load(self.t, self.buf, len(self.data)) == 0
-        self.e = ffi.new("engine_t *")
-        assert lib.mirosot_engine_init(self.e, self.t) == 0
-
-
-_TABLES: dict[str, _CT] = {}
-
-
-def _c_tables(kind: str) -> _CT:
-    if kind not in _TABLES:
-        _TABLES[kind] = _CT(kind)
-    return _TABLES[kind]
-
-
 def _c_frame(f):  # noqa: ANN001, ANN202
     from engine_strategies import c_frame
 
@@ -103,7 +84,7 @@ def _c_frame(f):  # noqa: ANN001, ANN202
 
 
 def test_null_pointers_are_refused() -> None:
-    t = _c_tables("compact")
+    t = c_tables("compact")
     cmd = ffi.new("mirosot_commands_t *")
     fr = ffi.new("mirosot_frame_t *")
     assert lib.mirosot_engine_step(ffi.NULL, fr, cmd) == lib.MIROSOT_ENGINE_ERR_NULL
@@ -154,7 +135,7 @@ def test_malformed_arguments_raise_value_error() -> None:
 
 
 def test_batch_entry_points_refuse_bad_counts() -> None:
-    t = _c_tables("compact")
+    t = c_tables("compact")
     buf = ffi.new("int32_t[64]")
     assert lib.mirosot_batch_features(t.e, -1, buf, buf, buf, buf, buf) == -1
     assert lib.mirosot_batch_features(t.e, 1, ffi.NULL, buf, buf, buf, buf) == -1
@@ -201,15 +182,8 @@ def test_any_valid_table_parameters_keep_commands_within_limits(params: dict, fs
     from engine_c.tables import build_tables, read_tables
 
     data = build_tables(read_tables(engine_c.default_tables()).consequents, params=params)
-    t = _CT.__new__(_CT)
-    t.data = data
-    t.buf = ffi.from_buffer("uint8_t[]", data)
-    t.t = ffi.new("mirosot_tables_t *")
-    assert lib.mirosot_tables_load(t.t, t.buf, len(data)) == 0
-    t.e = ffi.new("engine_t *")
-    assert lib.mirosot_engine_init(t.e, t.t) == 0
-    _, view = gt.mirosot_tables_load(data)
-    g = ge.mirosot_engine_init(view)
+    t = CTables(data)
+    g = t.g
     cmd = ffi.new("mirosot_commands_t *")
     for f in fs:
         lib.mirosot_engine_step(t.e, _c_frame(f), cmd)

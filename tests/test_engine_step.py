@@ -11,14 +11,15 @@ from engine_strategies import (
     ANGLE,
     COORD,
     INT32,
+    CTables,
     Q,
     balls,
     c_ball,
     c_frame,
     frames,
     sequences,
-    table_bytes,
 )
+from engine_strategies import c_tables as tables
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
@@ -31,36 +32,11 @@ from engine_c.golden import policy as gp
 from engine_c.golden import roles as gr
 from engine_c.golden import setplay as gs
 from engine_c.golden import skills as gsk
-from engine_c.golden import tables as gt
 from engine_c.golden.features import Ball
 from engine_c.golden.frame import Frame, Robot, mirosot_frame_sanitize
 from engine_c.golden.motion import MotionParams, Target
 
 TABLE_KINDS = ["compact", "full1", "qmax1", "noprune1"]
-
-
-class CTables:
-    """A loaded C tables view and an initialised engine_t, kept alive together."""
-
-    def __init__(self, kind: str) -> None:
-        self.data = table_bytes(kind)
-        self.buf = ffi.from_buffer("uint8_t[]", self.data)
-        self.t = ffi.new("mirosot_tables_t *")
-        assert lib.mirosot_tables_load(self.t, self.buf, len(self.data)) == 0
-        self.e = ffi.new("engine_t *")
-        assert lib.mirosot_engine_init(self.e, self.t) == 0
-        code, self.view = gt.mirosot_tables_load(self.data)
-        assert code == 0
-        self.g = ge.mirosot_engine_init(self.view)
-
-
-_CACHE: dict[str, CTables] = {}
-
-
-def tables(kind: str) -> CTables:
-    if kind not in _CACHE:
-        _CACHE[kind] = CTables(kind)
-    return _CACHE[kind]
 
 
 def test_engine_init_matches_golden() -> None:
