@@ -75,6 +75,16 @@ class TrainConfig:
     'qmax' the untrained team then decides exactly as the expert team (docs/training.md)."""
     initial_expert_q: float = 1.0
     """q of each rule's expert consequent at trial 0 when initial_policy = 'expert'."""
+    warm_start_trials: int = 0
+    """With initial_policy = 'expert': the first this many trials evaluate the expert policy
+    (set initial_q far below initial_expert_q so only the expert consequents are played
+    and learned); after them every other own action of rule j and teammate joint index l
+    is set to rule j's learned expert q(j, expert, l) minus `warm_start_margin`, so that a
+    rule's vote in the q-max sum reflects learned action differences, not the rule's
+    state value (docs/training.md "Warm start"). 0 = the other actions keep initial_q."""
+    warm_start_margin: float = 1.0
+    """How far below its rule's expert value an untried own action starts at the end of
+    the warm start (together with the temperature, how much the team explores then)."""
     pnn_sigma: float = 0.3
     """PNN smoothing coefficient sigma (Eq 4)."""
     pnn_max_per_class: int = 64
@@ -146,7 +156,8 @@ class TrainConfig:
                 "pnn_max_per_class": (1, 64), "pnn_relabel_period": (0, None),
                 "sharing_period": (0, None), "promote_min_trials": (0, None),
                 "eval_period": (1, None), "checkpoint_period": (1, None),
-                "workers": (0, 4096), "selfplay_period": (1, None)}  # fmt: skip
+                "workers": (0, 4096), "selfplay_period": (1, None),
+                "warm_start_trials": (0, None)}  # fmt: skip
         for name, (low, high) in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):
@@ -159,7 +170,7 @@ class TrainConfig:
                   "lr_start": (0.0, 1.0, False), "lr_end": (0.0, 1.0, False),
                   "temperature_start": (0.0, None, False), "temperature_end": (0.0, None, False),
                   "rule_prune": (0.0, 1.0, True), "initial_q": (None, None, True),
-                  "initial_expert_q": (None, None, True),
+                  "initial_expert_q": (None, None, True), "warm_start_margin": (0.0, None, True),
                   "pnn_sigma": (0.0, None, False), "pnn_add_threshold": (None, None, True),
                   "pnn_lambda1": (0.0, None, False), "pnn_lambda2": (0.0, None, False),
                   "pnn_loss_rate": (0.0, 1.0, False), "reward_score": (0.0, None, True),
@@ -195,6 +206,12 @@ class TrainConfig:
         if self.workers > self.matches:
             raise ValueError(f"workers must be <= matches ({self.matches}): every worker plays "
                              f"at least one match, got {self.workers}")
+        if self.warm_start_trials > 0 and self.initial_policy != "expert":
+            raise ValueError("warm_start_trials needs initial_policy = 'expert' (it ends the "
+                             f"expert warm start), got initial_policy {self.initial_policy!r}")
+        if self.warm_start_trials > self.trials:
+            raise ValueError(f"warm_start_trials must be <= trials ({self.trials}), "
+                             f"got {self.warm_start_trials}")
         if self.w_role_helper <= 0.0:
             raise ValueError("w_role_helper must be > 0 so that sum(delta) of Eq 35 is > 0")
 

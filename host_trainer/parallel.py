@@ -420,6 +420,7 @@ class ParallelTrainer(Trainer):
         self.workers = pool.workers
         self.relabel_pending = False
         self.checkpoint_pending = False
+        self.last_sync = 0  # trial of the last synchronisation (checkpoints are taken at one)
         self.pool.load(self.learner.fq.q, self.learner.pnn.state_arrays())
 
     def close(self) -> None:
@@ -438,6 +439,7 @@ class ParallelTrainer(Trainer):
             raise ValueError(f"checkpoint was written by {saved} worker(s), this run has "
                              f"{self.workers}: set workers = {saved} to resume it")
         super().load()
+        self.last_sync = self.trial
         rngs = meta.get("worker_rngs") or [meta["rng"]]
         self.pool.load(self.learner.fq.q, self.learner.pnn.state_arrays())
         self.pool.set_rng_states(rngs)
@@ -453,6 +455,9 @@ class ParallelTrainer(Trainer):
             total += q
             pnn_states.append(pnn)
         self.learner.fq.q[:] = merge_q(total, self.workers, share)
+        if self.cfg.warm_start_trials and self.last_sync < self.cfg.warm_start_trials <= self.trial:
+            self.learner.release_warm_start()  # at the first sync at or after its trial
+        self.last_sync = self.trial
         base = {k: np.asarray(v) for k, v in self.learner.pnn.state_arrays().items()}
         self.learner.pnn.load_arrays(merge_pnn(base, pnn_states, self.cfg.pnn_max_per_class))
         if self.relabel_pending:

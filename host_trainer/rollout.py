@@ -62,7 +62,8 @@ class Learner:
         if cfg.initial_policy == "expert":
             from host_trainer.engine_team import expert_consequents
 
-            warm_start_expert(self.fq.q, expert_consequents(), cfg.initial_expert_q)
+            self.consequents = expert_consequents()
+            warm_start_expert(self.fq.q, self.consequents, cfg.initial_expert_q)
         self.pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
                        cfg.pnn_loss_rate)
         self.rw = RewardWeights(cfg.reward_score, cfg.reward_tau, cfg.reward_possession_ratio,
@@ -84,6 +85,10 @@ class Learner:
             return x, np.full((*s.shape[:2], 6), 1.0 / 6.0)
         return x, self.pnn.posteriors(x.reshape(-1, x.shape[-1])).reshape(*s.shape[:2], 6)
 
+    def release_warm_start(self) -> None:
+        """End of the warm start (TrainConfig.warm_start_trials): `release_warm_start`."""
+        release_warm_start(self.fq.q, self.consequents, self.cfg.warm_start_margin)
+
     def preferred(self, x: np.ndarray, agents: np.ndarray) -> np.ndarray:
         """The action Q now prefers (greedy) for stored joint states x (N, 24) of agents."""
         s = states_from_joint(x, agents)
@@ -102,6 +107,25 @@ def warm_start_expert(q: np.ndarray, consequents: np.ndarray, value: float) -> N
     if consequents.shape != (q.shape[1],) or consequents.min() < 1 or consequents.max() > 6:
         raise ValueError(f"expert consequents must be {q.shape[1]} actions 1..6")
     q[:, np.arange(q.shape[1]), consequents - 1, :] = float(value)
+
+
+def release_warm_start(q: np.ndarray, consequents: np.ndarray, margin: float) -> None:
+    """q[agent, j, a, l] = q[agent, j, cons_j - 1, l] - margin for every own action a that
+    is not rule j's expert consequent, in place on q (4, 729, 6, K).
+
+    Why: after the warm start only the expert consequents have learned values, near the
+    value of their rule's region (up to ~r_max / (1 - gamma)); the other actions still hold
+    the initial q. In the q-max sum_j alpha_bar_j q(j, a) a rule then votes with the
+    weight q(j, expert) - initial_q, i.e. by its state value: a rule near their goal
+    out-votes its neighbours whatever the actions are worth. Setting the others just
+    below their own rule's value makes every rule vote with the same margin again (the
+    untrained decision is still the expert's), and from here on Eq 17-18 learn the action
+    differences inside each rule."""
+    rules = np.arange(q.shape[1])
+    expert = q[:, rules, consequents - 1, :].copy()  # (4, 729, K)
+    others = np.ones(q.shape[:3], dtype=bool)
+    others[:, rules, consequents - 1] = False
+    q[:] = np.where(others[..., None], expert[:, :, None, :] - float(margin), q)
 
 
 def _team_view(world_xy: np.ndarray, sign: np.ndarray) -> np.ndarray:

@@ -189,6 +189,8 @@ class Trainer:
         self.period_trials += 1
         if sharing_due(self.trial, cfg.sharing_period):
             share_q(self.learner.fq.q)  # Eq 34
+        if cfg.warm_start_trials and self.trial == cfg.warm_start_trials:
+            self.learner.release_warm_start()
         if cfg.pnn_relabel_period and self.trial % cfg.pnn_relabel_period == 0:
             self.learner.pnn.relabel(self.learner.preferred)
         if self.trial % cfg.eval_period == 0 or self.trial == cfg.trials:

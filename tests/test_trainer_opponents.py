@@ -15,7 +15,8 @@ from host_trainer.config import TrainConfig
 from host_trainer.engine_team import expert_consequents, expert_tables, opponent_team
 from host_trainer.evaluate import TIERS, play_evaluation, resolve_opponents
 from host_trainer.export import export_tables, tables_from_state
-from host_trainer.rollout import Learner, warm_start_expert
+from host_trainer.fql import qmax_action
+from host_trainer.rollout import Learner, release_warm_start, warm_start_expert
 from host_trainer.train import CHECKPOINT, Trainer, run_training
 from mirosot.cli import main
 
@@ -114,6 +115,62 @@ def test_warm_start_exports_the_expert_team(tmp_path: Path, m: int) -> None:
     assert ours["actions"].shape == expert["actions"].shape and len(ours["actions"]) > 300
     assert np.array_equal(ours["actions"], expert["actions"])
     assert len(set(expert["actions"].ravel().tolist())) >= 3  # a real mix of skills
+
+
+def test_release_warm_start_hand_case() -> None:
+    """Two rules, m = 1 (K = 6): every non-expert entry becomes its own rule's expert
+    value for the same teammate index minus the margin; expert entries are untouched."""
+    q = np.full((4, 2, 6, 6), -50.0)
+    cons = np.array([2, 5])
+    q[:, 0, 1, :] = np.arange(6.0)  # rule 0, expert action 2: 0..5 over teammate index
+    q[:, 1, 4, :] = 10.0
+    q[1, 0, 3, 2] = 7.0  # a learned non-expert entry is overwritten too
+    release_warm_start(q, cons, 1.5)
+    assert np.array_equal(q[:, 0, 1, :], np.broadcast_to(np.arange(6.0), (4, 6)))
+    for a in (0, 2, 3, 4, 5):
+        assert np.array_equal(q[:, 0, a, :], np.broadcast_to(np.arange(6.0) - 1.5, (4, 6)))
+    assert np.all(q[:, 1, 4, :] == 10.0)
+    assert np.all(q[:, 1, [0, 1, 2, 3, 5], :] == 8.5)
+
+
+def test_release_keeps_the_expert_decision_and_removes_the_value_vote() -> None:
+    """Expert entries with very different learned values (as after the warm start): before
+    the release the q-max vote follows the rules' values; after it, the expert's vote
+    (each rule's weight the same margin) decides every state again."""
+    rng = np.random.default_rng(3)
+    cons = expert_consequents()
+    q = np.full((4, 729, 6, 1), -20.0)
+    warm_start_expert(q, cons, 0.0)
+    q[:, np.arange(729), cons - 1, 0] = rng.uniform(-19.0, 200.0, size=(4, 729))
+    alpha = rng.dirichlet(np.full(729, 0.05), size=400)  # a few strong rules per state
+    vote = np.zeros((400, 6))
+    for a in range(6):
+        vote[:, a] = (alpha * (cons == a + 1)).sum(axis=1)
+    expert_choice = np.argmax(vote, axis=1) + 1
+    before = qmax_action(alpha, q[0, :, :, 0])
+    assert (before != expert_choice).mean() > 0.1  # the values out-vote the expert rules
+    release_warm_start(q, cons, 1.0)
+    assert np.array_equal(qmax_action(alpha, q[0, :, :, 0]), expert_choice)
+
+
+def test_trainer_releases_the_warm_start_at_its_trial(tmp_path: Path) -> None:
+    cfg = TrainConfig(**{**TINY, "trials": 2, "curriculum": ["tier1"],  # type: ignore[arg-type]
+                         "initial_q": -1000.0, "warm_start_trials": 1,
+                         "warm_start_margin": 0.5})
+    trainer = Trainer(cfg, tmp_path)
+    cons = trainer.learner.consequents
+    trainer.step_trial()
+    q = trainer.learner.fq.q
+    expert = q[:, np.arange(729), cons - 1, :]
+    assert np.any(expert != 0.0)  # the warm-start trial learned expert values
+    others = np.ones((4, 729, 6), dtype=bool)
+    others[:, np.arange(729), cons - 1] = False
+    gap = expert[:, :, None, :] - q  # (4, 729, 6, K)
+    assert np.allclose(gap[others], 0.5) and q.min() > -1000.0
+    for bad in (dict(warm_start_trials=1), dict(initial_policy="expert", warm_start_trials=5,
+                                                trials=4)):
+        with pytest.raises(ValueError, match="warm_start_trials"):
+            TrainConfig(**bad)  # type: ignore[arg-type]
 
 
 # --- curriculum 'expert' and 'self' -------------------------------------------------------
