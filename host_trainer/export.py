@@ -103,6 +103,33 @@ def load_run(run_dir: str | Path) -> RunState:
     return RunState(d, cfg, int(meta.get("trial", 0)), q, pnn)
 
 
+def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
+    """(the PNN as exported, samples moved, whether a round moved none): the run's PNN with every stored sample moved
+    to the class of the action the exported policy (the shared q, greedy) takes in its
+    state, repeated until none moves (at most `rounds`; a move changes the posteriors the
+    policy marginalises over). The paper's "moved to another class when Q changes the
+    preferred action", applied once more at the end, so that the engine's PNN describes
+    the policy the tables run rather than the one of the last relabelling period."""
+    cfg = run.config
+    pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
+              cfg.pnn_loss_rate)
+    pnn.load_arrays(run.pnn.state_arrays())
+    if cfg.teammate_prediction != "pnn" or int(pnn.n.sum()) == 0:
+        return pnn, 0, True
+    from host_trainer.rollout import Learner
+
+    learner = Learner(cfg)
+    learner.fq.q[:] = run.shared_q[None]
+    learner.pnn = pnn
+    moved = 0
+    for _ in range(rounds):
+        step = pnn.relabel(learner.preferred)
+        moved += step
+        if step == 0:
+            return pnn, moved, True
+    return pnn, moved, False
+
+
 def default_consequents() -> np.ndarray:
     import engine_c
     from engine_c.tables import read_tables
@@ -166,7 +193,8 @@ def export_tables(run_dir: str | Path, compact: bool = False,
     """(table bytes, a summary of what was exported) for a run's checkpoint."""
     run = load_run(run_dir)
     cfg = run.config
-    data, scale = tables_from_state(cfg, run.q, run.pnn, compact, scale_q)
+    pnn, moved, settled = policy_pnn(run)
+    data, scale = tables_from_state(cfg, run.q, pnn, compact, scale_q)
     constant = run.shared_q.reshape(729, -1)
     summary = {
         "run": str(run.run_dir), "trial": run.trial, "form": "compact" if compact else "full",
@@ -175,7 +203,8 @@ def export_tables(run_dir: str | Path, compact: bool = False,
         "q_source": "mean of the 4 agents' q tables (Eq 34)",
         "agent_spread": run.agent_spread, "q_scale": scale,
         "learned_rules": int((constant.max(axis=1) != constant.min(axis=1)).sum()),
-        "pnn_samples": [int(v) for v in run.pnn.n],
+        "pnn_samples": [int(v) for v in pnn.n], "pnn_relabelled": moved,
+        "pnn_relabel_settled": settled,
         "selection": cfg.selection, "decision_period": cfg.decision_frames,
     }
     return data, summary

@@ -76,14 +76,15 @@ class FloatPolicy:
 
     @classmethod
     def from_run(cls, run_dir: str | Path, compact: bool = False) -> FloatPolicy:
-        from host_trainer.export import load_run
+        from host_trainer.export import load_run, policy_pnn
 
         run = load_run(run_dir)
         a, b, c, _ = run.memberships
         cfg = run.config
         # the unscaled float q: the export's positive scale changes no decision
         return cls(a, b, c, cfg.rule_prune, cfg.selection, run.consequents(),
-                   None if compact else run.shared_q, cfg.n_joint_teammates, run.pnn)
+                   None if compact else run.shared_q, cfg.n_joint_teammates,
+                   policy_pnn(run)[0])  # the PNN the export writes
 
 
 class FixedLossPNN(PNN):

@@ -145,6 +145,16 @@ def state_value(alpha_bar: np.ndarray, qm: np.ndarray, probs: np.ndarray | None)
     return (alpha_bar * per_rule).sum(axis=-1)
 
 
+def qmax_expected_value(agg: np.ndarray, p_agg: np.ndarray) -> np.ndarray:
+    """Eq 2-3 under q-max selection: the one action drawn from Boltzmann over the aggregate
+    (Eq 14 on sum_j alpha_bar_j q(j, a)) is every rule's action, so each rule's action
+    distribution is p_agg and V = sum_j alpha_bar_j sum_a p_agg(a) q(j, a) = sum_a p_agg(a)
+    agg(a). (A per-rule Boltzmann expectation would value each rule by its own best action,
+    which the q-max team does not play: a max-like bias that grew q past r_max / (1 -
+    gamma) in a run.)"""
+    return (p_agg * agg).sum(axis=-1)
+
+
 def td_delta(reward: np.ndarray, gamma: float, v_next: np.ndarray, q_now: np.ndarray,
              lr: float) -> np.ndarray:
     """Eq 17: Delta Q = alpha [r + gamma V(s_t+1) - Q(s_t, a_t)]."""
@@ -301,13 +311,17 @@ class FuzzyQ:
         qm = self.marginals(post)
         probs = None if greedy else boltzmann(qm, temperature)
         bsz = s.shape[0]
+        value = None
         if self.selection == "qmax":
             agg = aggregate_q(alpha_bar, qm)  # (B, 4, 6)
             if greedy:
                 choice = np.argmax(agg, axis=-1)
             else:
                 assert rng is not None
-                choice = sample_categorical(boltzmann(agg, temperature), rng.random((bsz, 4)))
+                p_agg = boltzmann(agg, temperature)
+                choice = sample_categorical(p_agg, rng.random((bsz, 4)))
+                if self.next_value == "expected":
+                    value = qmax_expected_value(agg, p_agg)
             rule_actions = np.broadcast_to(choice[..., None], alpha_bar.shape).copy()
             actions = choice + 1
         else:
@@ -317,8 +331,9 @@ class FuzzyQ:
                 assert rng is not None and probs is not None
                 rule_actions = sample_categorical(probs, rng.random(alpha_bar.shape))
             actions = nearest_action(inferred_action(alpha_bar, rule_actions + 1.0))  # Eq 15, 26
-        use_probs = probs if self.next_value == "expected" and probs is not None else None
-        value = state_value(alpha_bar, qm, use_probs)
+        if value is None:
+            use_probs = probs if self.next_value == "expected" and probs is not None else None
+            value = state_value(alpha_bar, qm, use_probs)
         return Decision(actions=actions.astype(np.int64), alpha_bar=alpha_bar,
                         rule_actions=rule_actions.astype(np.int64),
                         teammate_index=self.predicted_index(post), value=value)

@@ -100,6 +100,27 @@ def test_qmax_and_state_values() -> None:
     assert fql.state_value(bar, qm, probs) == pytest.approx(0.5 * 1 + 0.5 * 5)  # Eq 2-3
 
 
+def test_qmax_expected_value_is_the_selection_policys() -> None:
+    """Eq 2-3 under q-max: the aggregate (3, 1.5, 0, 0, 0, 0) of the case above with
+    Boltzmann at T = 1 over it; the value is the expectation of the aggregate under those
+    probabilities, not the mean of each rule's best action (4.0 here)."""
+    agg = np.array([3.0, 1.5, 0.0, 0.0, 0.0, 0.0])
+    e = np.exp(agg)
+    p = e / e.sum()
+    assert fql.qmax_expected_value(agg, fql.boltzmann(agg, 1.0)) == pytest.approx(
+        float((p * agg).sum()))
+    assert float((p * agg).sum()) < 3.0 < 4.0
+    # decide() reports that value for q-max with next_value 'expected'
+    fq = fql.FuzzyQ(n_joint_teammates=0, selection="qmax")
+    rng = np.random.default_rng(0)
+    fq.q[:] = rng.normal(0.0, 2.0, size=fq.q.shape)
+    s = rng.uniform(0.0, 1.0, size=(3, 4, 6))
+    post = np.full((3, 4, 6), 1.0 / 6.0)
+    d = fq.decide(s, post, 0.7, np.random.default_rng(1))
+    agg_all = fql.aggregate_q(d.alpha_bar, fq.marginals(post))
+    assert np.allclose(d.value, (fql.boltzmann(agg_all, 0.7) * agg_all).sum(axis=-1))
+
+
 def test_eq17_td_delta_hand_case() -> None:
     assert fql.td_delta(np.array(1.0), 0.9, np.array(2.0), np.array(0.5), 0.1) == pytest.approx(
         0.1 * (1.0 + 1.8 - 0.5))

@@ -22,6 +22,7 @@ from host_trainer.export import (
     export_tables,
     greedy_consequents,
     load_run,
+    policy_pnn,
     write_c_source,
 )
 from host_trainer.float_policy import FloatPolicy
@@ -70,9 +71,11 @@ def test_full_export_holds_the_run(run_dir: Path) -> None:
     # q block 1:1 with the trainer's layout, scaled, within half an LSB
     np.testing.assert_allclose(t.q_values, scale * run.shared_q.reshape(729, -1),
                                atol=0.5 / 65536 + 1e-12)
-    assert [s.shape[0] for s in t.pnn_samples] == [int(v) for v in run.pnn.n]
+    pnn, moved, settled = policy_pnn(run)
+    assert summary["pnn_relabelled"] == moved > 0 and summary["pnn_relabel_settled"] == settled  # random q: the samples' classes were stale
+    assert [s.shape[0] for s in t.pnn_samples] == [int(v) for v in pnn.n]
     np.testing.assert_allclose(np.concatenate(t.pnn_samples),
-                               np.concatenate(run.pnn.stored()), atol=0.5 / 65536)
+                               np.concatenate(pnn.stored()), atol=0.5 / 65536)
     assert t.pnn_class_counts.tolist() == run.pnn.class_count.tolist()
     np.testing.assert_allclose(t.pnn_losses, run.pnn.losses(), atol=0.5 / 65536)
     p = t.params
@@ -80,6 +83,28 @@ def test_full_export_holds_the_run(run_dir: Path) -> None:
     assert p["pnn_sigma"] == pytest.approx(0.3, abs=1e-4)
     assert p["rule_prune"] == pytest.approx(run.config.rule_prune, abs=1e-4)
     engine_c.Engine(data)  # the C loader accepts it
+
+
+def test_exported_samples_are_labelled_by_the_exported_policy(tmp_path: Path) -> None:
+    """Independent learners (the policy does not depend on the posteriors): after the
+    export's relabelling every PNN sample sits in the class of the action the exported
+    greedy policy takes in its state; none was lost (60 samples, no class over 64)."""
+    from host_trainer.rollout import Learner
+
+    make_run(tmp_path, m=0)
+    run = load_run(tmp_path)
+    pnn, moved, settled = policy_pnn(run)
+    assert moved > 0 and settled
+    assert int(pnn.n.sum()) == int(run.pnn.n.sum()) == 60
+    learner = Learner(run.config)
+    learner.fq.q[:] = run.shared_q[None]
+    learner.pnn = pnn
+    for k, x in enumerate(pnn.stored()):
+        if x.shape[0] == 0:
+            continue
+        agents = pnn.sample_agent[k, : x.shape[0]]
+        assert np.all(learner.preferred(x, agents) == k + 1)
+    assert np.array_equal(run.pnn.samples, load_run(tmp_path).pnn.samples)  # run untouched
 
 
 def test_engine_decides_as_the_float_policy(run_dir: Path) -> None:
