@@ -91,6 +91,10 @@ class TrainConfig:
     """Stored samples per action class (at most the engine's 64)."""
     pnn_add_threshold: float = 2.0
     """A decision whose agent reward r_k is at least this ('great reinforcement') is stored."""
+    pnn_add_stride: int = 1
+    """A qualifying decision is stored only on every S-th decision tick of its match (tick
+    index within the trial, offset by the agent so the four agents take turns) -
+    consecutive decisions 50 ms apart are near-duplicates; 1 = every qualifying decision."""
     pnn_lambda1: float = 1.0
     """Loss scale for a positive class reward (Eq 10)."""
     pnn_lambda2: float = 1.0
@@ -157,7 +161,7 @@ class TrainConfig:
                 "sharing_period": (0, None), "promote_min_trials": (0, None),
                 "eval_period": (1, None), "checkpoint_period": (1, None),
                 "workers": (0, 4096), "selfplay_period": (1, None),
-                "warm_start_trials": (0, None)}  # fmt: skip
+                "warm_start_trials": (0, None), "pnn_add_stride": (1, 10000)}  # fmt: skip
         for name, (low, high) in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):

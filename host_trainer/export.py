@@ -104,12 +104,15 @@ def load_run(run_dir: str | Path) -> RunState:
 
 
 def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
-    """(the PNN as exported, samples moved, whether a round moved none): the run's PNN with every stored sample moved
-    to the class of the action the exported policy (the shared q, greedy) takes in its
-    state, repeated until none moves (at most `rounds`; a move changes the posteriors the
-    policy marginalises over). The paper's "moved to another class when Q changes the
-    preferred action", applied once more at the end, so that the engine's PNN describes
-    the policy the tables run rather than the one of the last relabelling period."""
+    """(the PNN as exported, samples moved, whether a round moved none).
+
+    Every stored sample of the run's PNN is moved to the class of the action the exported
+    policy (the shared q, greedy) takes in its state, repeated until a round moves none
+    (at most `rounds`: a move changes the posteriors the policy marginalises over, so
+    with teammates in the joint action samples near a boundary can swap back and forth).
+    The paper's "moved to another class when Q changes the preferred action", applied
+    once more at the end, so that the engine's PNN describes the policy the tables run
+    rather than the one of the last relabelling period. The run is not changed."""
     cfg = run.config
     pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
               cfg.pnn_loss_rate)

@@ -28,7 +28,10 @@ Steps:
 3. `rewards` / `thresholds`: the decision stream of training trials (run_trial with the
    run's final shared q, lr = 0, near-greedy), with each decision's interval reward, and
    PNNs filled from it at several `pnn_add_threshold` values, scored as in `study`.
-4. `export`: the table file with its PNN samples relabelled to the final greedy
+4. `strides`: TrainConfig.pnn_add_stride on the `rewards` stream (which records each
+   row's decision tick): FIFO 64 per class of the rows of every S-th tick, scored at the
+   end of every trial.
+5. `export`: the table file with its PNN samples relabelled to the final greedy
    policy (optionally another sigma / neutral losses), for an end-to-end `mirosot eval`.
 
 The state distribution is the one the table's team played; a variant that changes the
@@ -82,12 +85,15 @@ def record_rewards(run_dir: Path, opponent: str, trials: int, temperature: float
     """Play `trials` training trials (host_trainer.rollout.run_trial) of the run's final
     shared q with learning off (lr = 0) and near-greedy selection, and save the decision
     stream the PNN is offered in training: joint state, action, agent, interval reward."""
+    import dataclasses
+
     import engine_c
+    from host_trainer import rollout
     from host_trainer.export import load_run
     from host_trainer.rollout import Learner, run_trial
 
     run = load_run(run_dir)
-    cfg = run.config
+    cfg = dataclasses.replace(run.config, pnn_add_stride=1)  # the whole stream is offered
     learner = Learner(cfg)
     learner.fq.q[:] = run.shared_q[None]
     rec = _RecordingPNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1,
@@ -96,13 +102,33 @@ def record_rewards(run_dir: Path, opponent: str, trials: int, temperature: float
     learner.pnn = rec
     engine = engine_c.Engine()
     rng = np.random.default_rng(12345)
-    for t in range(trials):
-        seeds = [1000 + 3 * t, 1001 + 3 * t, 1002 + 3 * t]
-        st = run_trial(learner, engine, opponent, seeds, 0.0, temperature, rng)
-        print(f"trial {t}: {st.decisions} decisions, {st.pnn_added} stored at threshold "
-              f"{cfg.pnn_add_threshold}", flush=True)
+    # the decision tick (within the trial) and the match of every offered row, in the
+    # order of the rows `add` is given (rollout.pnn_offered is called just before it)
+    where: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    offered = rollout.pnn_offered
+    trial = [0]
+
+    def recording_offered(closing: np.ndarray, decision_tick: np.ndarray,
+                          stride: int) -> np.ndarray:
+        offer = offered(closing, decision_tick, stride)
+        m = np.nonzero(offer)[0]
+        where.append((np.asarray(decision_tick)[offer], m, np.full(m.size, trial[0])))
+        return offer
+
+    rollout.pnn_offered = recording_offered  # type: ignore[assignment]
+    try:
+        for t in range(trials):
+            trial[0] = t
+            seeds = [1000 + 3 * t, 1001 + 3 * t, 1002 + 3 * t]
+            st = run_trial(learner, engine, opponent, seeds, 0.0, temperature, rng)
+            print(f"trial {t}: {st.decisions} decisions, {st.pnn_added} stored at threshold "
+                  f"{cfg.pnn_add_threshold}", flush=True)
+    finally:
+        rollout.pnn_offered = offered  # type: ignore[assignment]
     x, a, ag, r = (np.concatenate([part[i] for part in rec.stream]) for i in range(4))
-    np.savez(out, x=x, action=a, agent=ag, reward=r)
+    tick, match, tr = (np.concatenate([part[i] for part in where]) for i in range(3))
+    assert len(tick) == len(r)
+    np.savez(out, x=x, action=a, agent=ag, reward=r, tick=tick, match=match, trial=tr)
     print(f"{out}: {len(r)} rows, reward mean {r.mean():.3f}, quantiles 10/50/90/99 "
           f"{np.round(np.percentile(r, [10, 50, 90, 99]), 3)}")
 
@@ -128,6 +154,72 @@ def threshold_study(tables_path: Path, stream_path: Path, test: list[Path],
                            "factors": lname, "offered_stored": stored, "moved": moved,
                            "samples": [int(v) for v in p.n], **accuracies(policy, p, te)}
                     print(json.dumps(row), flush=True)
+
+
+def stride_study(tables_path: Path, stream_path: Path, test: list[Path], strides: list[int],
+                 thresholds: list[float], sigmas: list[float], first_end: int,
+                 reward_mean: np.ndarray | None = None) -> list[dict[str, object]]:
+    """TrainConfig.pnn_add_stride on a training-like stream (`rewards`, with its decision
+    ticks): for each stride S and threshold, the rows with (tick + agent) % S == 0 and
+    reward >= threshold are offered in stream order to a FIFO of 64 per class; the PNN
+    as it stands at the end of every trial from `first_end` on (each the final PNN of a
+    run ending there) is scored on the test logs (static accuracy; the table's class
+    counts, its losses or l = 1). Rows: mean / min / max over the end points, each end
+    point's accuracy, the mean samples per class and their mean age per class (trials
+    before the end point)."""
+    data = tables_path.read_bytes()
+    base = pnn_from_tables(data)
+    st = dict(np.load(stream_path))
+    if "tick" not in st:
+        raise ValueError(f"{stream_path} has no decision ticks: record it with `rewards` again")
+    te = load_logs(test)
+    xe, _, ye = rows(te)
+    trials = int(st["trial"].max()) + 1
+    ends = list(range(first_end, trials))
+    factor_sets: list[tuple[str, np.ndarray]] = [("h*l", base.losses()),
+                                                 ("h", np.ones(N_ACTIONS))]
+    if reward_mean is not None:
+        from host_trainer.pnn import loss_from_reward
+
+        factor_sets.append(("h*l(lambda2=0.1)", loss_from_reward(reward_mean, 1.0, 0.1)))
+    results: list[dict[str, object]] = []
+    for thr in thresholds:
+        for stride in strides:
+            offered = ((st["tick"] + st["agent"]) % stride == 0) & (st["reward"] >= thr)
+            acc: dict[tuple[float, str], list[float]] = {}
+            n_stored, ages = [], []
+            t_of = st["trial"] + st["tick"] / (int(st["tick"].max()) + 1)  # in trials
+            for end in ends:
+                idx = np.flatnonzero(offered & (st["trial"] <= end))
+                keep = np.sort(np.concatenate(
+                    [idx[st["action"][idx] == c][-64:] for c in range(1, N_ACTIONS + 1)]))
+                n_stored.append(np.bincount(st["action"][keep] - 1, minlength=N_ACTIONS))
+                ages.append([float(end + 1 - t_of[keep][st["action"][keep] == c].mean())
+                             if (st["action"][keep] == c).any() else np.nan
+                             for c in range(1, N_ACTIONS + 1)])
+                for sigma in sigmas:
+                    for lname, losses in factor_sets:
+                        p = FixedLossPNN(sigma, 64, losses)
+                        p.add(st["x"][keep], st["action"][keep], st["agent"][keep],
+                              np.zeros(keep.size), threshold=-np.inf)
+                        p.class_count = base.class_count.copy()
+                        acc.setdefault((sigma, lname), []).append(
+                            float((p.predict(xe) == ye).mean()))
+            ns = np.array(n_stored)
+            for (sigma, lname), v in acc.items():
+                row: dict[str, object] = {
+                    "threshold": thr, "stride": stride, "sigma": sigma, "factors": lname,
+                    "offered": int(offered.sum()), "ends": [ends[0], ends[-1]],
+                    "samples_mean": [round(float(c), 1) for c in ns.mean(axis=0)],
+                    "mean_age_trials": [round(float(c), 2) for c in np.nanmean(ages, axis=0)]
+                    if not np.isnan(ages).all() else [],
+                    "static_mean": round(float(np.mean(v)), 4),
+                    "static_min": round(float(np.min(v)), 4),
+                    "static_max": round(float(np.max(v)), 4),
+                    "static": [round(a, 4) for a in v]}
+                results.append(row)
+                print(json.dumps(row), flush=True)
+    return results
 
 
 def load_logs(paths: list[Path]) -> dict[str, np.ndarray]:
@@ -361,6 +453,18 @@ def main(argv: list[str] | None = None) -> None:
     th.add_argument("--test", type=Path, nargs="+", required=True)
     th.add_argument("--thresholds", type=float, nargs="+", default=[2.0, 1.0, 0.0, -1e9])
     th.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.3])
+    sd = sub.add_parser("strides")
+    sd.add_argument("--tables", type=Path, required=True)
+    sd.add_argument("--stream", type=Path, required=True)
+    sd.add_argument("--test", type=Path, nargs="+", required=True)
+    sd.add_argument("--strides", type=int, nargs="+", default=[1, 5, 10, 20])
+    sd.add_argument("--thresholds", type=float, nargs="+", default=[2.0, -1e9])
+    sd.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.2, 0.3])
+    sd.add_argument("--first-end", type=int, default=3,
+                    help="score the PNN at the end of every trial from this one on")
+    sd.add_argument("--run", type=Path, default=None,
+                    help="run directory: its reward means give the lambda2 = 0.1 losses")
+    sd.add_argument("--json", type=Path, default=None)
     e = sub.add_parser("export")
     e.add_argument("--tables", type=Path, required=True)
     e.add_argument("--out", type=Path, required=True)
@@ -375,6 +479,16 @@ def main(argv: list[str] | None = None) -> None:
         record_rewards(a.run, a.opponent, a.trials, a.temperature, a.out)
     elif a.cmd == "thresholds":
         threshold_study(a.tables, a.stream, a.test, a.thresholds, a.sigmas)
+    elif a.cmd == "strides":
+        rm = None
+        if a.run is not None:
+            from host_trainer.export import load_run
+
+            rm = load_run(a.run).pnn.reward_mean
+        res = stride_study(a.tables, a.stream, a.test, a.strides, a.thresholds, a.sigmas,
+                           a.first_end, rm)
+        if a.json is not None:
+            a.json.write_text(json.dumps(res, indent=1))
     elif a.cmd == "study":
         rm = None
         if a.run is not None:

@@ -128,6 +128,16 @@ def release_warm_start(q: np.ndarray, consequents: np.ndarray, margin: float) ->
     q[:] = np.where(others[..., None], expert[:, :, None, :] - float(margin), q)
 
 
+def pnn_offered(closing: np.ndarray, decision_tick: np.ndarray, stride: int) -> np.ndarray:
+    """The closing transitions (B, 4) whose samples are offered to the PNN
+    (TrainConfig.pnn_add_stride): those whose decision was taken on a decision tick t
+    (index within the trial, `decision_tick` (B, 4)) with (t + agent) % stride == 0, so
+    the four agents take turns. Deterministic (no generator): runs stay resumable and
+    mergeable. stride 1 = every closing transition."""
+    agent = np.arange(closing.shape[-1])
+    return closing & ((np.asarray(decision_tick) + agent) % int(stride) == 0)
+
+
 def _team_view(world_xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
     return world_xy * sign.reshape(-1, *([1] * (world_xy.ndim - 1)))
 
@@ -165,6 +175,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     q_prev = np.zeros((b, 4))
     x_prev = np.zeros((b, 4, 24))
     a_prev = np.zeros((b, 4), dtype=np.int64)
+    t_prev = np.zeros((b, 4), dtype=np.int64)  # decision tick index of x_prev
     last_active = np.zeros(b, dtype=np.int64)
     frames = cfg.frames_per_trial
     k = cfg.decision_frames
@@ -175,7 +186,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
                 _team_view(world.robots[:, 0, :, :2], sign),
                 _team_view(world.robots[:, 1, :, :2], sign))
 
-    def tick(frame0: object, final: bool) -> None:
+    def tick(frame0: object, final: bool, t: int) -> None:
         nonlocal last_active
         ball, ball_v, ours, theirs = truth()
         ev = tracker.take_evidence(ball, ball_v, ours, theirs)
@@ -201,9 +212,11 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         traces.apply(fq.q, delta)
         if closing.any() and learner.learns_pnn:
             pnn.record_rewards(a_prev[closing], r_acc[closing])
-            stats.pnn_added += pnn.add(x_prev[closing], a_prev[closing],
-                                       np.nonzero(closing)[1], r_acc[closing],
-                                       cfg.pnn_add_threshold)
+            # every closing transition feeds Eq 10; only every pnn_add_stride-th decision
+            # tick (of the transition's decision, t_prev) offers its sample
+            offer = pnn_offered(closing, t_prev, cfg.pnn_add_stride)
+            stats.pnn_added += pnn.add(x_prev[offer], a_prev[offer], np.nonzero(offer)[1],
+                                       r_acc[offer], cfg.pnn_add_threshold)
         if closing.any():
             stats.reward_sum += float(r_acc[closing].sum())
         pending[:] &= ~closing
@@ -228,6 +241,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
             q_prev[:] = np.where(decided, q_now, q_prev)
             x_prev[:] = np.where(decided[..., None], x, x_prev)
             a_prev[:] = np.where(decided, d.actions, a_prev)
+            t_prev[:] = np.where(decided, t, t_prev)
             pending[:] |= decided
             stats.decisions += int(decided.sum())
         started = episodes.begin(d.actions, decided, ball[:, 0], tracker.owner)
@@ -241,7 +255,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     for f in range(frames):
         frame0, frame1 = eyes.observe(world)
         if f % k == 0:
-            tick(frame0, final=False)
+            tick(frame0, final=False, t=f // k)
         _, ball_v, _, _ = truth()
         wheels = engine.batch_skill_commands(  # type: ignore[attr-defined]
             frame0.ball, ball_v, frame0.ours, frame0.theirs, actions, frame0.game_state, prev,
@@ -256,7 +270,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         stats.frames += int(live.sum())
         stats.opponent_half_frames += int(((ball_team[:, 0] > 0) & live).sum())
     if frame0 is not None:
-        tick(eyes.observe(world)[0], final=True)
+        tick(eyes.observe(world)[0], final=True, t=(frames - 1) // k + 1)
     stats.goals_for = int(world.score[:, 0].sum())
     stats.goals_against = int(world.score[:, 1].sum())
     stats.wins = int((world.score[:, 0] > world.score[:, 1]).sum())

@@ -72,7 +72,9 @@ def test_full_export_holds_the_run(run_dir: Path) -> None:
     np.testing.assert_allclose(t.q_values, scale * run.shared_q.reshape(729, -1),
                                atol=0.5 / 65536 + 1e-12)
     pnn, moved, settled = policy_pnn(run)
-    assert summary["pnn_relabelled"] == moved > 0 and summary["pnn_relabel_settled"] == settled  # random q: the samples' classes were stale
+    # random q: the samples' classes were stale
+    assert summary["pnn_relabelled"] == moved > 0
+    assert summary["pnn_relabel_settled"] == settled
     assert [s.shape[0] for s in t.pnn_samples] == [int(v) for v in pnn.n]
     np.testing.assert_allclose(np.concatenate(t.pnn_samples),
                                np.concatenate(pnn.stored()), atol=0.5 / 65536)

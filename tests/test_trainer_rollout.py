@@ -7,6 +7,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from host_trainer.config import TrainConfig
 from host_trainer.train import run_training
@@ -54,3 +55,82 @@ def test_cli_train(tmp_path: Path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text("matches = 0\n")
     assert main(["train", "--config", str(bad), "--out", str(tmp_path / "x")]) == 2
+
+
+def test_pnn_offered_tick_rule() -> None:
+    from host_trainer.rollout import pnn_offered
+
+    closing = np.array([[True, True, True, True], [True, False, True, True]])
+    ticks = np.array([[0, 0, 0, 0], [7, 7, 4, 4]])
+    assert np.array_equal(pnn_offered(closing, ticks, 1), closing)
+    # (tick + agent) % 3 == 0: match 0 agent 0 (0+0), agent 3 (0+3); match 1 agent 2 (4+2)
+    expect = np.array([[True, False, False, True], [False, False, True, False]])
+    assert np.array_equal(pnn_offered(closing, ticks, 3), expect)
+
+
+def _stride_run(stride: int) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, int]:
+    """One short trial (the first ~3 s are the kick-off; no teammates in the joint action:
+    the PNN's samples do not change the decisions, so runs of different strides play the
+    same decisions). Returns the joint states of every decision tick, the stored samples
+    and their agents in storing order, and the trial's decision count."""
+    import engine_c
+    from host_trainer.rollout import Learner, run_trial
+
+    cfg = TrainConfig(seed=4, matches=2, trial_seconds=6.0, decision_frames=3,
+                      n_joint_teammates=0, pnn_add_threshold=-100.0, pnn_add_stride=stride,
+                      workers=1)
+    learner = Learner(cfg)
+    per_tick: list[np.ndarray] = []
+    posteriors = learner.posteriors
+
+    def recording(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x, post = posteriors(s)
+        per_tick.append(x.copy())
+        return x, post
+
+    learner.posteriors = recording  # type: ignore[method-assign]
+    stored: list[tuple[np.ndarray, np.ndarray]] = []
+    add = learner.pnn.add
+
+    def recording_add(x: np.ndarray, actions: np.ndarray, agents: np.ndarray,
+                      rewards: np.ndarray, threshold: float) -> int:
+        stored.append((np.array(x), np.array(agents)))
+        return add(x, actions, agents, rewards, threshold)
+
+    learner.pnn.add = recording_add  # type: ignore[method-assign]
+    st = run_trial(learner, engine_c.Engine(), "tier1", [11, 12, 13], 0.05, 1.0,
+                   np.random.default_rng(5))
+    xs = np.concatenate([p[0] for p in stored])
+    agents = np.concatenate([p[1] for p in stored])
+    assert st.pnn_added == len(xs) == learner.pnn.next_serial
+    return per_tick, xs, agents, st.decisions
+
+
+def test_pnn_add_stride_stores_every_sth_decision_tick() -> None:
+    ticks1, x1, a1, dec1 = _stride_run(1)
+    ticks3, x3, a3, dec3 = _stride_run(3)
+    assert dec1 == dec3 and all(np.array_equal(p, q) for p, q in zip(ticks1, ticks3,
+                                                                     strict=True))
+    assert len(x1) == dec1  # stride 1, threshold below every reward: every decision
+    # the decision tick of each stored sample: the tick whose joint state it is (x_prev)
+    where = {}
+    for t, xt in enumerate(ticks1):
+        for m in range(xt.shape[0]):
+            for a in range(4):
+                where.setdefault(xt[m, a].tobytes(), []).append((t, a))
+    tick_of = []
+    for x, a in zip(x1, a1, strict=True):
+        hits = [t for t, agent in where[x.tobytes()] if agent == a]
+        assert len(hits) == 1
+        tick_of.append(hits[0])
+    keep = (np.array(tick_of) + a1) % 3 == 0
+    assert np.array_equal(x3, x1[keep]) and np.array_equal(a3, a1[keep])
+    assert abs(len(x3) - len(x1) / 3) <= 0.05 * len(x1)
+    assert not np.array_equal(keep, (np.array(tick_of) + 1 + a1) % 3 == 0)  # not the closing tick
+
+
+@pytest.mark.parametrize("bad", [0, -1, 10001, 2.0, True])
+def test_pnn_add_stride_validation(bad: object) -> None:
+    with pytest.raises(ValueError, match="TrainConfig.pnn_add_stride"):
+        TrainConfig(pnn_add_stride=bad)  # type: ignore[arg-type]
+    assert TrainConfig(pnn_add_stride=10000).pnn_add_stride == 10000
