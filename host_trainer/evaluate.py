@@ -72,11 +72,14 @@ def resolve_tables(spec: str | Path | bytes) -> bytes:
 
 
 def resolve_opponents(spec: str) -> list[str]:
-    """'all' -> the four tiers; else a comma-separated list of tier1..tier4, 'expert' (the
-    expert rule base on the C engine) and 'tables:PATH' (the C engine on a table file)."""
-    if spec == "all":
-        return list(TIERS)
-    names = [s.strip() for s in spec.split(",") if s.strip()]
+    """A comma-separated list of tier1..tier4, 'all' (the four tiers), 'expert' (the
+    expert rule base on the C engine) and 'tables:PATH' (the C engine on a table file);
+    each opponent once, in the order first named."""
+    names: list[str] = []
+    for item in (s.strip() for s in spec.split(",")):
+        for n in (TIERS if item == "all" else (item,) if item else ()):
+            if n not in names:
+                names.append(n)
     bad = [n for n in names if n not in (*TIERS, "expert") and not n.startswith(TABLES_PREFIX)]
     if not names or bad:
         raise ValueError(f"unknown opponent {spec!r}; use one of {TIERS}, 'expert', "

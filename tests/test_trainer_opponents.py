@@ -47,6 +47,8 @@ def test_eval_expert_and_table_file_opponents(tmp_path: Path,
         assert KEYS <= set(m) and set(m["success"]) == {"clear", "intercept", "shoot", "pass"}
     assert a == b  # the same tables on the same seeds: the same matches
     assert resolve_opponents("all") == list(TIERS)  # 'all' stays the four tiers
+    assert resolve_opponents("all,expert") == [*TIERS, "expert"]
+    assert resolve_opponents("tier2, all") == ["tier2", "tier1", "tier3", "tier4"]
 
 
 def test_eval_bad_opponents_refused(tmp_path: Path) -> None:
