@@ -37,6 +37,7 @@ From the run's checkpoint (its latest state) the tables carry:
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import re
 from dataclasses import dataclass
@@ -114,9 +115,7 @@ def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
     once more at the end, so that the engine's PNN describes the policy the tables run
     rather than the one of the last relabelling period. The run is not changed."""
     cfg = run.config
-    pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
-              cfg.pnn_loss_rate)
-    pnn.load_arrays(run.pnn.state_arrays())
+    pnn = copy.deepcopy(run.pnn)
     if cfg.teammate_prediction != "pnn" or int(pnn.n.sum()) == 0:
         return pnn, 0, True
     from host_trainer.rollout import Learner
@@ -124,13 +123,8 @@ def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
     learner = Learner(cfg)
     learner.fq.q[:] = run.shared_q[None]
     learner.pnn = pnn
-    moved = 0
-    for _ in range(rounds):
-        step = pnn.relabel(learner.preferred)
-        moved += step
-        if step == 0:
-            return pnn, moved, True
-    return pnn, moved, False
+    moved, settled = pnn.relabel_until_settled(learner.preferred, rounds)
+    return pnn, moved, settled
 
 
 def default_consequents() -> np.ndarray:

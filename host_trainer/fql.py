@@ -309,7 +309,7 @@ class FuzzyQ:
         each agent's action. Boltzmann per rule (Eq 14) unless `greedy`."""
         alpha_bar = self.strengths(s)
         qm = self.marginals(post)
-        probs = None if greedy else boltzmann(qm, temperature)
+        probs = None  # per-rule Boltzmann (Eq 14): only Eq 26 selection draws from it
         bsz = s.shape[0]
         value = None
         if self.selection == "qmax":
@@ -328,11 +328,12 @@ class FuzzyQ:
             if greedy:
                 rule_actions = np.argmax(qm, axis=-1)
             else:
-                assert rng is not None and probs is not None
+                assert rng is not None
+                probs = boltzmann(qm, temperature)
                 rule_actions = sample_categorical(probs, rng.random(alpha_bar.shape))
             actions = nearest_action(inferred_action(alpha_bar, rule_actions + 1.0))  # Eq 15, 26
         if value is None:
-            use_probs = probs if self.next_value == "expected" and probs is not None else None
+            use_probs = probs if self.next_value == "expected" else None
             value = state_value(alpha_bar, qm, use_probs)
         return Decision(actions=actions.astype(np.int64), alpha_bar=alpha_bar,
                         rule_actions=rule_actions.astype(np.int64),

@@ -212,6 +212,19 @@ class PNN:
             self._insert(int(best[r]) - 1, x[r], int(agents[r]))
         return int(moving.size)
 
+    def relabel_until_settled(self, preferred: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                              rounds: int = 5) -> tuple[int, bool]:
+        """`relabel` repeated until a round moves nothing (at most `rounds`: `preferred` may
+        read this PNN's posteriors, which every move changes). Returns (samples moved,
+        whether the last round moved none)."""
+        moved = 0
+        for _ in range(rounds):
+            step = self.relabel(preferred)
+            moved += step
+            if step == 0:
+                return moved, True
+        return moved, False
+
     def track(self, predicted: np.ndarray, actual: np.ndarray) -> None:
         """Accuracy counters: predictions vs the actions the agents then selected."""
         p, a = np.asarray(predicted).reshape(-1), np.asarray(actual).reshape(-1)

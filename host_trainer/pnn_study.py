@@ -255,13 +255,7 @@ def preferred_fn(policy: FloatPolicy) -> Callable[[np.ndarray, np.ndarray], np.n
 
 def relabel_fixed_point(policy: FloatPolicy, pnn: PNN, rounds: int = 5) -> int:
     """Relabel `pnn` with the greedy policy that uses `pnn` itself until nothing moves."""
-    total = 0
-    for _ in range(rounds):
-        moved = pnn.relabel(preferred_fn(with_pnn(policy, pnn)))
-        total += moved
-        if moved == 0:
-            break
-    return total
+    return pnn.relabel_until_settled(preferred_fn(with_pnn(policy, pnn)), rounds)[0]
 
 
 def copy_pnn(src: PNN, sigma: float | None = None, losses: np.ndarray | None = None,
