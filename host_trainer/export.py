@@ -188,7 +188,14 @@ def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool =
 def export_tables(run_dir: str | Path, compact: bool = False,
                   scale_q: bool = True) -> tuple[bytes, dict[str, Any]]:
     """(table bytes, a summary of what was exported) for a run's checkpoint."""
-    run = load_run(run_dir)
+    data, summary, _ = export_state(load_run(run_dir), compact, scale_q)
+    return data, summary
+
+
+def export_state(run: RunState, compact: bool = False,
+                 scale_q: bool = True) -> tuple[bytes, dict[str, Any], PNN]:
+    """(table bytes, summary, the relabelled PNN they hold) for a loaded run; the PNN is
+    returned so a caller building the float policy too relabels only once."""
     cfg = run.config
     pnn, moved, settled = policy_pnn(run)
     data, scale = tables_from_state(cfg, run.q, pnn, compact, scale_q)
@@ -204,7 +211,7 @@ def export_tables(run_dir: str | Path, compact: bool = False,
         "pnn_relabel_settled": settled,
         "selection": cfg.selection, "decision_period": cfg.decision_frames,
     }
-    return data, summary
+    return data, summary, pnn
 
 
 # --- generated C ----------------------------------------------------------------

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -26,6 +27,9 @@ from host_trainer.fql import (
     rule_strengths,
 )
 from host_trainer.pnn import PNN, joint_states
+
+if TYPE_CHECKING:
+    from host_trainer.export import RunState
 
 
 @dataclass
@@ -79,12 +83,16 @@ class FloatPolicy:
         from host_trainer.export import load_run, policy_pnn
 
         run = load_run(run_dir)
+        return cls.from_state(run, policy_pnn(run)[0], compact)  # the PNN the export writes
+
+    @classmethod
+    def from_state(cls, run: RunState, pnn: PNN, compact: bool = False) -> FloatPolicy:
+        """The float policy of a loaded run with the given (exported) PNN."""
         a, b, c, _ = run.memberships
         cfg = run.config
         # the unscaled float q: the export's positive scale changes no decision
         return cls(a, b, c, cfg.rule_prune, cfg.selection, run.consequents(),
-                   None if compact else run.shared_q, cfg.n_joint_teammates,
-                   policy_pnn(run)[0])  # the PNN the export writes
+                   None if compact else run.shared_q, cfg.n_joint_teammates, pnn)
 
 
 class FixedLossPNN(PNN):

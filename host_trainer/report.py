@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from host_trainer.evaluate import TIERS, play_evaluation, table1_markdown
-from host_trainer.export import atomic_write, export_tables, load_run
+from host_trainer.export import atomic_write, export_state, load_run
 from host_trainer.float_policy import FloatPolicy
 from host_trainer.plots import load_metrics, write_plots
 from host_trainer.quantize_report import agreement_report, format_report
@@ -35,7 +35,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
     rows = load_metrics(run_dir)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    tables, summary = export_tables(run_dir)
+    tables, summary, pnn = export_state(run)  # one relabelling for the tables and the float policy
     atomic_write(out / "team.bin", tables)
     result: dict[str, Any] = {"tables_sha256": hashlib.sha256(tables).hexdigest(),
                               "matches": matches, "seed": seed,
@@ -54,7 +54,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
                          stride=stride)
             replay_name = "replay.html"
     (out / "eval.json").write_text(json.dumps(result, indent=1, sort_keys=True))
-    quant = agreement_report(FloatPolicy.from_run(run_dir), logs)
+    quant = agreement_report(FloatPolicy.from_state(run, pnn), logs)
     (out / "quantize.json").write_text(json.dumps(quant, indent=1, sort_keys=True))
     figures = [p.name for p in write_plots(rows, out)]
 

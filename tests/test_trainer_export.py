@@ -19,6 +19,7 @@ from host_trainer.export import (
     Q_TARGET,
     c_identifier,
     default_consequents,
+    export_state,
     export_tables,
     greedy_consequents,
     load_run,
@@ -107,6 +108,21 @@ def test_exported_samples_are_labelled_by_the_exported_policy(tmp_path: Path) ->
         agents = pnn.sample_agent[k, : x.shape[0]]
         assert np.all(learner.preferred(x, agents) == k + 1)
     assert np.array_equal(run.pnn.samples, load_run(tmp_path).pnn.samples)  # run untouched
+
+
+def test_one_relabelling_serves_the_tables_and_the_float_policy(run_dir: Path) -> None:
+    """export_state (what `mirosot report` uses) writes the bytes export_tables writes and
+    hands back the PNN inside them; the float policy built on it is from_run's."""
+    run = load_run(run_dir)
+    data, summary, pnn = export_state(run)
+    assert (data, summary) == export_tables(run_dir)
+    t = read_tables(data)
+    np.testing.assert_allclose(np.concatenate(t.pnn_samples), np.concatenate(pnn.stored()),
+                               atol=0.5 / 65536)
+    a, b = FloatPolicy.from_state(run, pnn), FloatPolicy.from_run(run_dir)
+    s = np.random.default_rng(3).uniform(0.0, 1.0, (40, 4, 6))
+    assert np.array_equal(a.decide(s), b.decide(s))
+    np.testing.assert_array_equal(a.posteriors(s), b.posteriors(s))
 
 
 def test_engine_decides_as_the_float_policy(run_dir: Path) -> None:
