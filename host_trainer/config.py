@@ -101,6 +101,13 @@ class TrainConfig:
     """Loss scale for a negative class reward (Eq 10)."""
     pnn_loss_rate: float = 0.05
     """Rate of the running mean of each class's reward that feeds Eq 10."""
+    pnn_loss_min: float = 1e-3
+    """Eq 10's loss l_K is clamped to [pnn_loss_min, pnn_loss_max] (within the engine's
+    [1e-3, 1024]): as a class's mean reward nears 0, Eq 10 runs to 0 from above and to
+    infinity from below, and that one factor then silences or dominates the class in
+    Eq 8 whatever its samples say (benchmarks/pnn.md)."""
+    pnn_loss_max: float = 1024.0
+    """Upper clamp of Eq 10's loss l_K (see pnn_loss_min)."""
     pnn_relabel_period: int = 5
     """Every this many trials stored samples move to the class Q now prefers (0 = never)."""
     reward_score: float = 10.0
@@ -177,7 +184,8 @@ class TrainConfig:
                   "initial_expert_q": (None, None, True), "warm_start_margin": (0.0, None, True),
                   "pnn_sigma": (0.0, None, False), "pnn_add_threshold": (None, None, True),
                   "pnn_lambda1": (0.0, None, False), "pnn_lambda2": (0.0, None, False),
-                  "pnn_loss_rate": (0.0, 1.0, False), "reward_score": (0.0, None, True),
+                  "pnn_loss_rate": (0.0, 1.0, False), "pnn_loss_min": (1e-3, 1024.0, True),
+                  "pnn_loss_max": (1e-3, 1024.0, True), "reward_score": (0.0, None, True),
                   "reward_tau": (0.0, None, True), "reward_possession_ratio": (0.0, None, True),
                   "reward_possession_change": (0.0, None, True),
                   "reward_right_action": (0.0, None, True),
@@ -216,6 +224,9 @@ class TrainConfig:
         if self.warm_start_trials > self.trials:
             raise ValueError(f"warm_start_trials must be <= trials ({self.trials}), "
                              f"got {self.warm_start_trials}")
+        if self.pnn_loss_min > self.pnn_loss_max:
+            raise ValueError(f"pnn_loss_min must be <= pnn_loss_max ({self.pnn_loss_max}), "
+                             f"got {self.pnn_loss_min}")
         if self.w_role_helper <= 0.0:
             raise ValueError("w_role_helper must be > 0 so that sum(delta) of Eq 35 is > 0")
 

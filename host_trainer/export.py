@@ -98,8 +98,7 @@ def load_run(run_dir: str | Path) -> RunState:
         raise ValueError(f"{d / CHECKPOINT}: q has shape {q.shape}, the config needs {want}")
     if not np.isfinite(q).all():
         raise ValueError(f"{d / CHECKPOINT}: q holds NaN or infinite values")
-    pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
-              cfg.pnn_loss_rate)
+    pnn = PNN.from_config(cfg)
     pnn.load_arrays(arrays)
     return RunState(d, cfg, int(meta.get("trial", 0)), q, pnn)
 

@@ -13,15 +13,19 @@ Sample management (documented choices, docs/training.md):
 - `relabel` moves every stored sample whose state Q now prefers another action for to
   that class (same replacement rule there);
 - priors h_K (Eq 9) from the frequency of every selected action in learning;
-- losses l_K (Eq 10) from a running mean of the rewards following action K.
+- losses l_K (Eq 10) from a running mean of the rewards following action K, clamped to
+  [loss_min, loss_max] (TrainConfig.pnn_loss_min/max).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from host_trainer.config import TrainConfig
 
 N_ACTIONS = 6
 N_AGENTS = 4
@@ -54,22 +58,29 @@ def states_from_joint(x: np.ndarray, agent: np.ndarray) -> np.ndarray:
     return out
 
 
-def loss_from_reward(r: np.ndarray, lambda1: float, lambda2: float) -> np.ndarray:
+def loss_from_reward(r: np.ndarray, lambda1: float, lambda2: float,
+                     low: float = LOSS_MIN, high: float = LOSS_MAX) -> np.ndarray:
     """Eq 10: l = lambda1 r for r > 0, lambda2 / |r| for r < 0; r = 0 gives the neutral 1.
-    Clamped to [1e-3, 1024] (the engine's range; no class can vanish)."""
+    Clamped to [low, high], at most the engine's range [1e-3, 1024] (no class can vanish):
+    near r = 0 Eq 10 runs to 0 from above and to infinity from below."""
     r = np.asarray(r, dtype=np.float64)
     safe = np.where(r == 0.0, 1.0, np.abs(r))
     loss = np.where(r > 0, lambda1 * r, np.where(r < 0, lambda2 / safe, 1.0))
-    return np.clip(loss, LOSS_MIN, LOSS_MAX)
+    return np.clip(loss, max(low, LOSS_MIN), min(high, LOSS_MAX))
 
 
 class PNN:
     """Stored samples per class, class frequencies, class rewards and accuracy counters."""
 
     def __init__(self, sigma: float = 0.3, max_per_class: int = 64, lambda1: float = 1.0,
-                 lambda2: float = 1.0, loss_rate: float = 0.05) -> None:
+                 lambda2: float = 1.0, loss_rate: float = 0.05, loss_min: float = LOSS_MIN,
+                 loss_max: float = LOSS_MAX) -> None:
         if not sigma > 0:
             raise ValueError(f"PNN sigma must be > 0, got {sigma}")
+        if not LOSS_MIN <= loss_min <= loss_max <= LOSS_MAX:
+            raise ValueError(f"PNN loss bounds must satisfy {LOSS_MIN} <= min <= max <= "
+                             f"{LOSS_MAX}, got [{loss_min}, {loss_max}]")
+        self.loss_min, self.loss_max = float(loss_min), float(loss_max)
         if not 1 <= max_per_class <= 64:
             raise ValueError(f"max_per_class must be 1..64, got {max_per_class}")
         self.sigma = float(sigma)
@@ -87,6 +98,12 @@ class PNN:
         self.reward_seen = np.zeros(N_ACTIONS, dtype=bool)
         self.correct = 0
         self.predicted = 0
+
+    @classmethod
+    def from_config(cls, cfg: TrainConfig) -> PNN:
+        """The empty PNN of a training config (its pnn_* fields)."""
+        return cls(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
+                   cfg.pnn_loss_rate, cfg.pnn_loss_min, cfg.pnn_loss_max)
 
     # --- inference ----------------------------------------------------------------
 
@@ -122,7 +139,8 @@ class PNN:
 
     def losses(self) -> np.ndarray:
         """Eq 10 from each class's running mean reward (1 before a class saw any reward)."""
-        loss = loss_from_reward(self.reward_mean, self.lambda1, self.lambda2)
+        loss = loss_from_reward(self.reward_mean, self.lambda1, self.lambda2,
+                                self.loss_min, self.loss_max)
         return np.where(self.reward_seen, loss, 1.0)
 
     def posteriors(self, x: np.ndarray) -> np.ndarray:

@@ -64,8 +64,7 @@ class Learner:
 
             self.consequents = expert_consequents()
             warm_start_expert(self.fq.q, self.consequents, cfg.initial_expert_q)
-        self.pnn = PNN(cfg.pnn_sigma, cfg.pnn_max_per_class, cfg.pnn_lambda1, cfg.pnn_lambda2,
-                       cfg.pnn_loss_rate)
+        self.pnn = PNN.from_config(cfg)
         self.rw = RewardWeights(cfg.reward_score, cfg.reward_tau, cfg.reward_possession_ratio,
                                 cfg.reward_possession_change, cfg.reward_right_action)
         self.aw = AssignWeights(cfg.w_role_active, cfg.w_role_helper, cfg.w_action_success,

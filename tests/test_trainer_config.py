@@ -56,6 +56,9 @@ def test_toml_errors(tmp_path: Path) -> None:
         ({"w_role_helper": 0.0}, "TrainConfig.w_role_helper"),
         ({"sharing_period": -1}, "TrainConfig.sharing_period"),
         ({"pnn_max_per_class": 100}, "TrainConfig.pnn_max_per_class"),
+        ({"pnn_loss_min": 0.0}, "TrainConfig.pnn_loss_min"),
+        ({"pnn_loss_max": 2048.0}, "TrainConfig.pnn_loss_max"),
+        ({"pnn_loss_min": 2.0, "pnn_loss_max": 1.0}, "TrainConfig.pnn_loss_min"),
     ],
 )
 def test_validation_names_the_field(kwargs: dict, message: str) -> None:

@@ -47,6 +47,21 @@ def test_eq10_losses() -> None:
     assert list(p.losses()) == pytest.approx([2.0, 3.0, 1.0, 1.0, 1.0, 1.0])
 
 
+def test_eq10_loss_bounds() -> None:
+    """A class mean reward near 0 gives Eq 10 ~0 (from above) or ~inf (from below); the
+    configured bounds hold it, and the config's bounds reach the PNN the run builds."""
+    from host_trainer.config import TrainConfig
+
+    r = np.array([0.007, -0.01, 3.0, 0.9, -20.0])
+    assert list(loss_from_reward(r, 1.0, 0.1, 0.5, 2.0)) == pytest.approx(
+        [0.5, 2.0, 2.0, 0.9, 0.5])
+    p = PNN.from_config(TrainConfig(pnn_lambda2=0.1, pnn_loss_min=0.5, pnn_loss_max=2.0))
+    p.record_rewards(np.array([1, 6, 3]), np.array([-0.01, 0.007, 1.5]))
+    assert list(p.losses()) == pytest.approx([2.0, 1.0, 1.5, 1.0, 1.0, 0.5])
+    with pytest.raises(ValueError, match="loss bounds"):
+        PNN(loss_min=3.0, loss_max=2.0)
+
+
 def test_empty_network_predicts_priors_or_uniform() -> None:
     p = PNN()
     assert p.posteriors(np.zeros((1, 24)))[0] == pytest.approx([1 / 6] * 6)
