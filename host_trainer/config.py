@@ -85,6 +85,11 @@ class TrainConfig:
     warm_start_margin: float = 1.0
     """How far below its rule's expert value an untried own action starts at the end of
     the warm start (together with the temperature, how much the team explores then)."""
+    explore_hold: int = 1
+    """An exploratory action (Eq 14's draw is not the greedy q-max action) is played for
+    this many decision ticks, with the held action's q as the next-state value meanwhile
+    (rollout.ExplorationHold): one 50 ms tick of another skill hardly changes play, so
+    its TD error is mostly noise. 1 = no hold (the paper's draw every tick); q-max only."""
     pnn_sigma: float = 0.3
     """PNN smoothing coefficient sigma (Eq 4)."""
     pnn_max_per_class: int = 64
@@ -168,7 +173,8 @@ class TrainConfig:
                 "sharing_period": (0, None), "promote_min_trials": (0, None),
                 "eval_period": (1, None), "checkpoint_period": (1, None),
                 "workers": (0, 4096), "selfplay_period": (1, None),
-                "warm_start_trials": (0, None), "pnn_add_stride": (1, 10000)}  # fmt: skip
+                "warm_start_trials": (0, None), "pnn_add_stride": (1, 10000),
+                "explore_hold": (1, 10000)}  # fmt: skip
         for name, (low, high) in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):
@@ -224,6 +230,9 @@ class TrainConfig:
         if self.warm_start_trials > self.trials:
             raise ValueError(f"warm_start_trials must be <= trials ({self.trials}), "
                              f"got {self.warm_start_trials}")
+        if self.explore_hold > 1 and self.selection != "qmax":
+            raise ValueError("explore_hold > 1 needs selection = 'qmax' (Eq 26 draws per rule), "
+                             f"got selection {self.selection!r}")
         if self.pnn_loss_min > self.pnn_loss_max:
             raise ValueError(f"pnn_loss_min must be <= pnn_loss_max ({self.pnn_loss_max}), "
                              f"got {self.pnn_loss_min}")

@@ -247,6 +247,9 @@ class Decision:
     """(B, 4) teammate joint index of the predicted (most probable) teammates' actions."""
     value: np.ndarray
     """(B, 4) state value of this state (Eq 2-3 or Eq 1), the V(s_t+1) of the last tick."""
+    greedy_actions: np.ndarray | None = None
+    """(B, 4) the q-max greedy action numbers (q-max selection only), to tell an
+    exploratory draw from a greedy one."""
 
 
 class FuzzyQ:
@@ -304,27 +307,42 @@ class FuzzyQ:
         return idx
 
     def decide(self, s: np.ndarray, post: np.ndarray, temperature: float,
-               rng: np.random.Generator | None, greedy: bool = False) -> Decision:
+               rng: np.random.Generator | None, greedy: bool = False,
+               held: np.ndarray | None = None) -> Decision:
         """One tick: s (B, 4, 6) states, post (B, 4, 6) the PNN's predicted probabilities of
-        each agent's action. Boltzmann per rule (Eq 14) unless `greedy`."""
+        each agent's action. Boltzmann per rule (Eq 14) unless `greedy`. `held` (B, 4)
+        (q-max only): where > 0, that action number is played instead of the draw and the
+        state's value is its aggregate q (the policy continues with it: exploration hold,
+        rollout.ExplorationHold)."""
         alpha_bar = self.strengths(s)
         qm = self.marginals(post)
         probs = None  # per-rule Boltzmann (Eq 14): only Eq 26 selection draws from it
         bsz = s.shape[0]
         value = None
+        greedy_actions = None
         if self.selection == "qmax":
             agg = aggregate_q(alpha_bar, qm)  # (B, 4, 6)
+            greedy_choice = np.argmax(agg, axis=-1)
+            greedy_actions = greedy_choice + 1
             if greedy:
-                choice = np.argmax(agg, axis=-1)
+                choice = greedy_choice
             else:
                 assert rng is not None
                 p_agg = boltzmann(agg, temperature)
                 choice = sample_categorical(p_agg, rng.random((bsz, 4)))
                 if self.next_value == "expected":
                     value = qmax_expected_value(agg, p_agg)
+            if held is not None:
+                forced = held > 0
+                choice = np.where(forced, held - 1, choice)
+                if value is not None:
+                    kept = np.take_along_axis(agg, choice[..., None], axis=-1)[..., 0]
+                    value = np.where(forced, kept, value)
             rule_actions = np.broadcast_to(choice[..., None], alpha_bar.shape).copy()
             actions = choice + 1
         else:
+            if held is not None and np.any(held > 0):
+                raise ValueError("an exploration hold needs q-max selection")
             if greedy:
                 rule_actions = np.argmax(qm, axis=-1)
             else:
@@ -337,7 +355,8 @@ class FuzzyQ:
             value = state_value(alpha_bar, qm, use_probs)
         return Decision(actions=actions.astype(np.int64), alpha_bar=alpha_bar,
                         rule_actions=rule_actions.astype(np.int64),
-                        teammate_index=self.predicted_index(post), value=value)
+                        teammate_index=self.predicted_index(post), value=value,
+                        greedy_actions=greedy_actions)
 
     def joint_indices(self, d: Decision, teammate_index: np.ndarray | None = None) -> np.ndarray:
         """(B, 4, 729) joint index of the chosen joint action a_jl* of every rule."""

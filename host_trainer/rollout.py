@@ -137,6 +137,40 @@ def pnn_offered(closing: np.ndarray, decision_tick: np.ndarray, stride: int) -> 
     return closing & ((np.asarray(decision_tick) + agent) % int(stride) == 0)
 
 
+class ExplorationHold:
+    """An exploratory action is kept for `length` decision ticks (TrainConfig.explore_hold).
+
+    A draw of Eq 14 that is not the greedy q-max action starts a hold: the agent plays it
+    on this and the next length - 1 decision ticks (the draws of those ticks are not
+    used), and the state value of a held tick is the held action's q (fql.FuzzyQ.decide),
+    so Eq 17 learns the value of committing to the action rather than of one 50 ms tick
+    of it, which hardly changes play and is lost in the noise. A match out of play ends
+    its holds. length 1 = no hold (every tick's draw is played)."""
+
+    def __init__(self, batch: int, length: int) -> None:
+        self.length = int(length)
+        self.action = np.zeros((batch, 4), dtype=np.int64)
+        self.left = np.zeros((batch, 4), dtype=np.int64)
+
+    def forced(self) -> np.ndarray | None:
+        """(B, 4) the held action number where a hold runs, else 0 (None: no holds)."""
+        if self.length <= 1:
+            return None
+        return np.where(self.left > 0, self.action, 0)
+
+    def update(self, actions: np.ndarray, greedy_actions: np.ndarray | None,
+               decided: np.ndarray) -> None:
+        """After a tick's decision (actions played, greedy q-max actions, who decided)."""
+        if self.length <= 1 or greedy_actions is None:
+            return
+        was_held = self.left > 0
+        self.left = np.where(was_held, self.left - 1, 0)
+        start = decided & ~was_held & (actions != greedy_actions)
+        self.action = np.where(start, actions, self.action)
+        self.left = np.where(start, self.length - 1, self.left)
+        self.left = np.where(decided, self.left, 0)
+
+
 def _team_view(world_xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
     return world_xy * sign.reshape(-1, *([1] * (world_xy.ndim - 1)))
 
@@ -166,6 +200,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     traces = Traces(b, fq.n_joint, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
                     cfg.trace_kind)
     stats = TrialStats(matches=b)
+    hold = ExplorationHold(b, cfg.explore_hold)
     actions = np.zeros((b, 5), dtype=np.int64)
     prev = np.zeros((b, 5, 2), dtype=np.int64)
     stuck = np.zeros((b, 5, 5), dtype=np.int32)  # the engine's stuck detectors (csrc/batch.h)
@@ -204,7 +239,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         s = engine.batch_features(frame0.ball, ball_v, frame0.ours,  # type: ignore[attr-defined]
                                   frame0.theirs)  # type: ignore[attr-defined]
         x, post = learner.posteriors(s)
-        d = fq.decide(s, post, temperature, rng)
+        d = fq.decide(s, post, temperature, rng, held=hold.forced())
+        hold.update(d.actions, d.greedy_actions, decided)
         closing = pending & (decided | final)
         # Eq 17 with V(s_t+1) of this tick, then Eq 18 on the traces of the past ticks
         delta = np.where(closing, td_delta(r_acc, cfg.gamma, d.value, q_prev, lr), 0.0)

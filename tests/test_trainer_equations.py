@@ -265,3 +265,30 @@ def test_success_criteria() -> None:
     assert not ep.judge(ev).any()  # an episode succeeds once
     assert on_target(np.array([[0.0, 0.0]]), np.array([[1000.0, 100.0]]))[0]
     assert not on_target(np.array([[0.0, 0.0]]), np.array([[1000.0, 300.0]]))[0]
+
+
+def test_qmax_decide_with_held_actions() -> None:
+    """Exploration hold (rollout.ExplorationHold): a held agent plays its held action and
+    its state value is that action's aggregate q; the others draw (Eq 14) and get the
+    Boltzmann expectation; the greedy q-max actions are reported for every agent."""
+    fq = fql.FuzzyQ(n_joint_teammates=0, selection="qmax")
+    rng = np.random.default_rng(2)
+    fq.q[:] = rng.normal(0.0, 2.0, size=fq.q.shape)
+    s = rng.uniform(0.0, 1.0, size=(5, 4, 6))
+    post = np.full((5, 4, 6), 1.0 / 6.0)
+    held = np.zeros((5, 4), dtype=np.int64)
+    held[0, 1], held[3, 2], held[4, 0] = 6, 2, 3
+    free = fq.decide(s, post, 0.7, np.random.default_rng(1))
+    d = fq.decide(s, post, 0.7, np.random.default_rng(1), held=held)
+    agg = fql.aggregate_q(d.alpha_bar, fq.marginals(post))
+    forced = held > 0
+    assert np.array_equal(d.actions[forced], held[forced])
+    assert np.array_equal(d.actions[~forced], free.actions[~forced])  # same draws elsewhere
+    assert np.all(d.rule_actions[forced] == (held[forced] - 1)[:, None])
+    kept = np.take_along_axis(agg, (held - 1).clip(0)[..., None], axis=-1)[..., 0]
+    assert np.allclose(d.value[forced], kept[forced])
+    assert np.allclose(d.value[~forced], free.value[~forced])
+    assert np.array_equal(d.greedy_actions, np.argmax(agg, axis=-1) + 1)
+    eq26 = fql.FuzzyQ(n_joint_teammates=0, selection="eq26")
+    with pytest.raises(ValueError, match="q-max"):
+        eq26.decide(s, post, 0.7, np.random.default_rng(1), held=held)

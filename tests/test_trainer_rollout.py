@@ -134,3 +134,83 @@ def test_pnn_add_stride_validation(bad: object) -> None:
     with pytest.raises(ValueError, match="TrainConfig.pnn_add_stride"):
         TrainConfig(pnn_add_stride=bad)  # type: ignore[arg-type]
     assert TrainConfig(pnn_add_stride=10000).pnn_add_stride == 10000
+
+
+def test_exploration_hold_hand_sequence() -> None:
+    """One match, agents 0-1: agent 0 explores (draw 3, greedy 1) and keeps 3 for 3 ticks
+    in all; a greedy draw starts nothing; out of play ends a hold; length 1 = no holds."""
+    from host_trainer.rollout import ExplorationHold
+
+    h = ExplorationHold(1, 3)
+    on = np.ones((1, 4), dtype=bool)
+    greedy = np.array([[1, 2, 1, 1]])
+    assert not h.forced().any()
+    h.update(np.array([[3, 2, 1, 1]]), greedy, on)  # agent 0 explores, the rest greedy
+    assert h.forced().tolist() == [[3, 0, 0, 0]]
+    h.update(np.array([[3, 2, 1, 1]]), greedy, on)  # held tick 2 of 3
+    assert h.forced().tolist() == [[3, 0, 0, 0]]
+    h.update(np.array([[3, 2, 1, 1]]), greedy, on)  # held tick 3 of 3: released
+    assert h.forced().tolist() == [[0, 0, 0, 0]]
+    h.update(np.array([[5, 4, 1, 1]]), greedy, on)  # two new explorations
+    assert h.forced().tolist() == [[5, 4, 0, 0]]
+    h.update(np.array([[5, 4, 1, 1]]), greedy, np.zeros((1, 4), dtype=bool))  # play stops
+    assert h.forced().tolist() == [[0, 0, 0, 0]]
+    one = ExplorationHold(1, 1)
+    one.update(np.array([[3, 2, 1, 1]]), greedy, on)
+    assert one.forced() is None
+
+
+def test_exploration_hold_in_a_trial() -> None:
+    """A short q-max trial with explore_hold 4: every exploratory draw is played on the
+    next 3 decision ticks as well, and the trial is deterministic."""
+    import engine_c
+    from host_trainer.rollout import ExplorationHold, Learner, run_trial
+
+    cfg = TrainConfig(seed=1, matches=2, trial_seconds=6.0, decision_frames=3,
+                      n_joint_teammates=0, selection="qmax", explore_hold=4, workers=1)
+
+    def play() -> tuple[list[tuple[np.ndarray, ...]], np.ndarray]:
+        learner = Learner(cfg)
+        learner.fq.q[:] = np.random.default_rng(0).normal(0.0, 0.3, learner.fq.q.shape)
+        seen: list[tuple[np.ndarray, ...]] = []
+        original = ExplorationHold.update
+
+        def spy(self: ExplorationHold, actions: np.ndarray, greedy: np.ndarray | None,
+                decided: np.ndarray) -> None:
+            assert greedy is not None
+            seen.append((actions.copy(), greedy.copy(), decided.copy(), self.left.copy(),
+                         self.action.copy()))
+            original(self, actions, greedy, decided)
+
+        ExplorationHold.update = spy  # type: ignore[method-assign]
+        try:
+            run_trial(learner, engine_c.Engine(), "tier1", [3, 4, 5], 0.05, 1.0,
+                      np.random.default_rng(6))
+        finally:
+            ExplorationHold.update = original  # type: ignore[method-assign]
+        return seen, learner.fq.q.copy()
+
+    seen, q = play()
+    starts = held_ticks = 0
+    for t, (actions, greedy, decided, left, action) in enumerate(seen):
+        running = (left > 0) & decided
+        assert np.array_equal(actions[running], action[running])  # the hold is played
+        held_ticks += int(running.sum())
+        new = decided & (left == 0) & (actions != greedy)
+        starts += int(new.sum())
+        for m, a in zip(*np.nonzero(new), strict=True):
+            follow = [s for s in seen[t + 1: t + 4] if s[2][m, a]]
+            if len(follow) == 3:  # still in play for the next 3 ticks
+                assert all(s[0][m, a] == actions[m, a] for s in follow)
+    assert starts > 5 and held_ticks > 2 * starts
+    seen2, q2 = play()
+    assert np.array_equal(q, q2) and len(seen) == len(seen2)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"explore_hold": 0}, "TrainConfig.explore_hold"),
+    ({"explore_hold": 5, "selection": "eq26"}, "TrainConfig.explore_hold"),
+])
+def test_explore_hold_validation(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        TrainConfig(**kwargs)
