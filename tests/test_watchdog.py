@@ -107,6 +107,7 @@ def test_exit_stops_on_an_up_link_and_on_a_dead_one() -> None:
 
 
 def test_stop_signals_turn_sigint_into_a_flag() -> None:
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN when started in the background
     with StopSignals() as signals:
         os.kill(os.getpid(), signal.SIGINT)
         time.sleep(0.01)
@@ -114,7 +115,7 @@ def test_stop_signals_turn_sigint_into_a_flag() -> None:
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGINT)  # the second one insists
             time.sleep(0.01)
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before  # the previous handler is back
 
 
 class Sink:
