@@ -311,9 +311,9 @@ class FuzzyQ:
                held: np.ndarray | None = None) -> Decision:
         """One tick: s (B, 4, 6) states, post (B, 4, 6) the PNN's predicted probabilities of
         each agent's action. Boltzmann per rule (Eq 14) unless `greedy`. `held` (B, 4)
-        (q-max only): where > 0, that action number is played instead of the draw and the
-        state's value is its aggregate q (the policy continues with it: exploration hold,
-        rollout.ExplorationHold)."""
+        (q-max only): where > 0, that action number is played instead of the draw and, with
+        next_value 'expected', the state's value is its aggregate q (the policy continues
+        with it: exploration hold, rollout.ExplorationHold)."""
         alpha_bar = self.strengths(s)
         qm = self.marginals(post)
         probs = None  # per-rule Boltzmann (Eq 14): only Eq 26 selection draws from it

@@ -229,11 +229,22 @@ def load_logs(paths: list[Path]) -> dict[str, np.ndarray]:
             ("states", "valid", "posteriors", "actions")}
 
 
+def valid_pairs(log: dict[str, np.ndarray]) -> np.ndarray:
+    """(N, 4) mask of the (decision, player) pairs that took an action 1..6."""
+    return log["valid"] & (log["actions"] >= 1) & (log["actions"] <= N_ACTIONS)
+
+
+def engine_accuracy(log: dict[str, np.ndarray]) -> float:
+    """The logged engine PNN's accuracy: argmax of its posteriors vs the action taken."""
+    mask = valid_pairs(log)
+    return float((np.argmax(log["posteriors"], -1)[mask] + 1 == log["actions"][mask]).mean())
+
+
 def rows(log: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(joint states (R,24), agent (R,), action (R,)) of the valid (decision, player) pairs
     in decision order."""
     x = joint_states(log["states"])
-    mask = log["valid"] & (log["actions"] >= 1) & (log["actions"] <= N_ACTIONS)
+    mask = valid_pairs(log)
     agent = np.broadcast_to(np.arange(4), mask.shape)
     return x[mask], agent[mask], log["actions"][mask]
 
@@ -285,7 +296,7 @@ def stream_pnn(x: np.ndarray, agent: np.ndarray, action: np.ndarray, sigma: floa
 def accuracies(policy: FloatPolicy, pnn: PNN, log: dict[str, np.ndarray]) -> dict[str, float]:
     """static and consistent accuracy of `pnn` on `log` (module docstring)."""
     s = log["states"]
-    mask = log["valid"] & (log["actions"] >= 1) & (log["actions"] <= N_ACTIONS)
+    mask = valid_pairs(log)
     x = joint_states(s)
     pred = pnn.predict(x.reshape(-1, x.shape[-1])).reshape(mask.shape)
     decided = with_pnn(policy, pnn).decide(s)
@@ -323,8 +334,8 @@ def study(tables_path: Path, train: list[Path], test: list[Path], sigmas: list[f
     policy = FloatPolicy.from_tables(data)
     base = pnn_from_tables(data)
     tr, te = load_logs(train), load_logs(test)
-    mask = te["valid"] & (te["actions"] >= 1) & (te["actions"] <= N_ACTIONS)
-    engine_acc = float((np.argmax(te["posteriors"], -1)[mask] + 1 == te["actions"][mask]).mean())
+    mask = valid_pairs(te)
+    engine_acc = engine_accuracy(te)
     agree = float((policy.decide(te["states"])[mask] == te["actions"][mask]).mean())
     print(f"test pairs {int(mask.sum())}; engine accuracy {engine_acc:.4f}; float policy "
           f"agrees with the engine's actions on {agree:.4f}")

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from host_trainer.pnn import N_ACTIONS
-from host_trainer.pnn_study import load_logs, rows
+from host_trainer.pnn_study import engine_accuracy, load_logs, rows
 
 WS = [1.0, 0.5, 0.25, 0.1, 0.05, 0.0]
 SIGMAS = [0.03, 0.05, 0.1, 0.2, 0.3]
@@ -98,12 +98,10 @@ def main() -> None:
             "train_shares": [round(float(v), 4) for v in freq / freq.sum()],
             "test_shares": [round(float(v), 4) for v in tfreq / tfreq.sum()],
             "majority_class": major, "majority_baseline": base,
-            "engine_accuracy_test": None}
-    mask = te["valid"] & (te["actions"] >= 1) & (te["actions"] <= N_ACTIONS)
-    meta["engine_accuracy_test"] = float(
-        (np.argmax(te["posteriors"], -1)[mask] + 1 == te["actions"][mask]).mean())
+            "engine_accuracy_test": engine_accuracy(te)}
     print(json.dumps(meta), flush=True)
-    results = []
+    results: list[dict[str, object]] = []
+    a.out.write_text(json.dumps({"meta": meta, "results": results}, indent=0))
     t0 = time.time()
     for n in a.ns:
         sets = [(f"random{d}", random_select(yt, n, np.random.default_rng(d)))
@@ -120,8 +118,7 @@ def main() -> None:
             best = max(acc.items(), key=lambda kv: kv[1])
             print(f"n={n} {name} samples={counts} best {best[0]} {best[1]:.4f} "
                   f"({time.time() - t0:.0f} s)", flush=True)
-            a.out.write_text(json.dumps({"meta": meta, "results": results}, indent=0))
-    a.out.write_text(json.dumps({"meta": meta, "results": results}, indent=0))
+            a.out.write_text(json.dumps({"meta": meta, "results": results}, indent=0))  # partial
 
 
 if __name__ == "__main__":
