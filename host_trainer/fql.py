@@ -180,6 +180,10 @@ class Traces:
     alpha_bar). 'replacing': when rule j fires again for (b, i), its older ticks are
     cleared, so its trace is (gamma lambda)^(t-k*) alpha_bar_j(s_k*) on the latest choice
     only (Singh and Sutton's replacing traces: the other actions of the rule reset to 0).
+
+    Each tick is stored sparsely - only the (b, i, j) whose rule fired, in C order - since
+    a state fires a few dozen of the 729 rules; Eq 18 then adds the same products in the
+    same order as a dense (H, B, 4, 729) sweep would, so q is bit-identical to it.
     """
 
     def __init__(self, batch: int, n_joint: int, gamma: float, lam: float, cutoff: float,
@@ -190,26 +194,29 @@ class Traces:
         self.decay = gamma * lam
         self.horizon = trace_horizon(gamma, lam, cutoff)
         self.n_joint = n_joint
-        self.w = np.zeros((self.horizon, batch, N_AGENTS, N_RULES))
-        self.idx = np.zeros((self.horizon, batch, N_AGENTS, N_RULES), dtype=np.int64)
+        self.batch = batch
+        # per slot: (b, i, j, w, idx) of the rules that fired at that tick
+        self.slots: list[tuple[np.ndarray, ...] | None] = [None] * self.horizon
         self.tick = np.full(self.horizon, -1, dtype=np.int64)  # -1 = empty slot
+        # replacing: the tick of each (b, i, j)'s latest firing; older ticks are cleared
+        self.latest = np.full((batch, N_AGENTS, N_RULES), -1, dtype=np.int64)
         self.now = 0
 
     def reset(self) -> None:
-        self.w[:] = 0.0
+        self.slots = [None] * self.horizon
         self.tick[:] = -1
+        self.latest[:] = -1
         self.now = 0
 
     def push(self, alpha_bar: np.ndarray, joint_idx: np.ndarray, decided: np.ndarray) -> None:
         """Eq 19 at tick `now`: alpha_bar (B,4,729), joint_idx (B,4,729), decided (B,4) bool."""
         w = np.where(decided[..., None], alpha_bar, 0.0)
-        if self.kind == "replacing":
-            fired = w > 0.0
-            self.w *= ~fired[None]
+        b, i, j = np.nonzero(w > 0.0)
         slot = self.now % self.horizon
-        self.w[slot] = w
-        self.idx[slot] = joint_idx
+        self.slots[slot] = (b, i, j, w[b, i, j], joint_idx[b, i, j])
         self.tick[slot] = self.now
+        if self.kind == "replacing":
+            self.latest[b, i, j] = self.now
 
     def advance(self) -> None:
         """One decision tick passes (every trace decays by gamma*lambda)."""
@@ -225,12 +232,20 @@ class Traces:
             return
         age = np.where(used, self.now - self.tick, 0)
         factor = np.where(used, self.decay ** age.astype(np.float64), 0.0)  # (H,)
-        contrib = self.w * factor[:, None, None, None] * delta[None, :, :, None]
-        nz = np.nonzero(contrib)
-        agent, rule = nz[2], nz[3]
-        flat = (agent * N_RULES + rule) * self.n_joint + self.idx[nz]
+        flats, contribs = [], []
+        for slot in np.flatnonzero(used):
+            entry = self.slots[slot]
+            assert entry is not None
+            b, i, j, w, idx = entry
+            if self.kind == "replacing":  # a later firing of the rule cleared this tick
+                alive = self.latest[b, i, j] == self.tick[slot]
+                b, i, j, w, idx = b[alive], i[alive], j[alive], w[alive], idx[alive]
+            contrib = w * factor[slot] * delta[b, i]
+            keep = contrib != 0.0
+            flats.append((i[keep] * N_RULES + j[keep]) * self.n_joint + idx[keep])
+            contribs.append(contrib[keep])
         out = q.reshape(-1)
-        np.add.at(out, flat, contrib[nz])
+        np.add.at(out, np.concatenate(flats), np.concatenate(contribs))
 
 
 @dataclass
