@@ -139,6 +139,20 @@ def right_action_reward(success: np.ndarray, w: RewardWeights) -> np.ndarray:
     return np.where(success, w.right_action, 0.0)
 
 
+TERM_NAMES = ("eq27_score", "eq28_distance", "eq29_possession_ratio", "eq30_possession_change",
+              "eq31_right_action")
+
+
+def reward_terms(ev: Evidence, success: np.ndarray, w: RewardWeights) -> np.ndarray:
+    """(5, B, 4) the five terms of TERM_NAMES per agent; the team terms Eq 27-29 are the
+    match's (before Eq 35 splits them), repeated for each agent. For the metrics: which
+    term carries the signal the agents learn from."""
+    b = ev.goals_for.shape[0]
+    team = [np.broadcast_to(f(ev, w)[:, None], (b, 4))
+            for f in (score_reward, distance_reward, possession_ratio_reward)]
+    return np.stack([*team, possession_change_reward(ev, w), right_action_reward(success, w)])
+
+
 def team_reward(ev: Evidence, w: RewardWeights) -> np.ndarray:
     """Eq 32: r^G = r^1 + r^2 + r^3, (B,)."""
     return score_reward(ev, w) + distance_reward(ev, w) + possession_ratio_reward(ev, w)

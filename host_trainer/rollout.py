@@ -25,7 +25,13 @@ from host_trainer.assign import AssignWeights, active_player, assign_rewards, as
 from host_trainer.config import TrainConfig
 from host_trainer.fql import FuzzyQ, Traces, q_value, td_delta
 from host_trainer.pnn import PNN, joint_states, states_from_joint
-from host_trainer.rewards import IntervalTracker, RewardWeights, individual_reward, team_reward
+from host_trainer.rewards import (
+    IntervalTracker,
+    RewardWeights,
+    individual_reward,
+    reward_terms,
+    team_reward,
+)
 from host_trainer.success import OWNER_US, EpisodeState
 
 STATE_PLAY = 1
@@ -45,6 +51,8 @@ class TrialStats:
     opponent_half_frames: int = 0
     decisions: int = 0
     reward_sum: float = 0.0
+    reward_terms: list[float] = field(default_factory=lambda: [0.0] * 5)
+    """Sums of rewards.TERM_NAMES over the agents' decision intervals (team terms unsplit)."""
     episodes: list[int] = field(default_factory=lambda: [0] * 6)
     successes: list[int] = field(default_factory=lambda: [0] * 6)
     pnn_correct: int = 0
@@ -232,6 +240,10 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         r = assign_rewards(team_reward(ev, learner.rw), individual_reward(ev, success,
                                                                           learner.rw), delta_k)
         r_acc[:] += np.where(pending, r, 0.0)
+        if pending.any():
+            terms = reward_terms(ev, success, learner.rw)
+            for n in range(len(stats.reward_terms)):
+                stats.reward_terms[n] += float(terms[n][pending].sum())
         for a in range(6):
             stats.successes[a] += int((success & (episodes.action == a + 1)).sum())
         playing = np.asarray(frame0.game_state) == STATE_PLAY  # type: ignore[attr-defined]

@@ -26,6 +26,7 @@ import numpy as np
 from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state, save_checkpoint
 from host_trainer.config import TrainConfig
 from host_trainer.curriculum import Curriculum
+from host_trainer.rewards import TERM_NAMES
 from host_trainer.rollout import Learner, TrialStats, run_trial
 from host_trainer.sharing import share_q, sharing_due
 
@@ -67,6 +68,8 @@ def metrics_row(period: dict[str, Any], trial: int, tier: str, lr: float, t: flo
         "decisions": period.get("decisions", 0), "pnn_added": period.get("pnn_added", 0),
         "learning_rate": lr, "temperature": t,
     }
+    for name, total in zip(TERM_NAMES, period.get("reward_terms", [0.0] * 5), strict=True):
+        row[f"reward_{name}"] = total / max(period.get("decisions", 0), 1)  # per decision
     for a, name in enumerate(ACTION_NAMES):
         ep = period.get("episodes", [0] * 6)[a]
         row[f"success_{name}"] = period.get("successes", [0] * 6)[a] / ep if ep else float("nan")

@@ -16,6 +16,7 @@ from host_trainer.rewards import (
     individual_reward,
     possession_change_reward,
     possession_ratio_reward,
+    reward_terms,
     score_reward,
     team_reward,
 )
@@ -216,6 +217,11 @@ def test_eq27_to_33_hand_case() -> None:
     assert team_reward(ev, w)[0] == pytest.approx(13.5)  # Eq 32
     success = np.array([[True, False, False, False]])
     assert list(individual_reward(ev, success, w)[0]) == [2, 4, 0, 0]  # Eq 31, 33
+    terms = reward_terms(ev, success, w)  # the metrics' per-term split, (5, B, 4)
+    assert terms[:, 0].tolist() == [[10.0] * 4, [0.5] * 4, [3.0] * 4, [0, 4, 0, 0],
+                                    [2, 0, 0, 0]]
+    assert terms[:3, :, 0].sum(axis=0)[0] == team_reward(ev, w)[0]
+    assert list(terms[3:, 0].sum(axis=0)) == list(individual_reward(ev, success, w)[0])
     lost = _evidence(owner_start=np.array([OWNER_US]), owner_end=np.array([OWNER_THEM]),
                      last_ours_start=np.array([4]))
     assert list(possession_change_reward(lost, w)[0]) == [0, 0, 0, -4]

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from host_trainer.config import TrainConfig
+from host_trainer.rewards import TERM_NAMES
 from host_trainer.train import run_training
 
 TINY = dict(seed=2, matches=2, trials=2, trial_seconds=4.0, n_joint_teammates=1,
@@ -30,6 +31,10 @@ def test_tiny_run_is_deterministic_and_learns(tmp_path: Path) -> None:
     rows = json.loads((tmp_path / "a" / "metrics.json").read_text())
     assert [r["trial"] for r in rows] == [1, 2]
     assert rows[0]["decisions"] > 0 and 0.0 <= rows[0]["possession"] <= 1.0
+    # per-term rewards per decision: Eq 29 is +-3 per decision interval, Eq 31 never < 0
+    assert 0.0 < abs(rows[0]["reward_eq29_possession_ratio"]) <= 3.0
+    assert rows[0]["reward_eq31_right_action"] >= 0.0
+    assert all(np.isfinite(rows[0][f"reward_{n}"]) for n in TERM_NAMES)
     with open(tmp_path / "a" / "metrics.csv", newline="") as fh:
         assert len(list(csv.DictReader(fh))) == 2
 
