@@ -307,6 +307,55 @@ class Engine(_EngineBase):
                 np.int32), stuck=stuck)
 
 
+class BallFilters:
+    """The step's ball filter (csrc/ballfilter.c) for the B worlds of the batch entry points.
+
+    The step estimates the ball from the vision frames - the last seen position, and the
+    velocity filtered from its differences - while the batch entry points take a ball and
+    a velocity as given. `update` runs the step's own filter function
+    (`mirosot_ballfilter_update`, the table's gain and frame period) once per vision frame
+    and returns that estimate, so a batch world sees the ball as an engine stepping those
+    frames would: the last sighting through a drop-out, the filter's lag and noise.
+    """
+
+    _FIELDS = 7  # valid, x, y, vx, vy, frame, has_velocity: int32 / uint32 words
+
+    def __init__(self, engine: Engine, batch: int) -> None:
+        if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+            raise ValueError(f"batch must be a positive integer, got {batch!r}")
+        self._ffi, self._lib = engine._ffi, engine._lib
+        self._gain = int(engine._engine.filter_gain)
+        self._period = int(engine._engine.frame_period)
+        self._filters = self._ffi.new("mirosot_ballfilter_t[]", batch)
+        if self._ffi.sizeof("mirosot_ballfilter_t") != 4 * self._FIELDS:
+            raise RuntimeError("mirosot_ballfilter_t is not seven 32-bit words")
+        self._words = np.frombuffer(self._ffi.buffer(self._filters),
+                                    dtype=np.int32).reshape(batch, self._FIELDS)
+        self.batch = batch
+        self.reset()
+
+    def reset(self) -> None:
+        """Every world's filter as after an engine reset (nothing seen: centre, at rest)."""
+        for i in range(self.batch):
+            self._lib.mirosot_ballfilter_reset(self._filters + i)
+
+    def update(self, ball: Any, frame: int) -> tuple[np.ndarray, np.ndarray]:
+        """One vision frame: ball (B,3) (seen, x, y) mm as the frame reports it, `frame` the
+        frame counter (the step's) -> (ball (B,3) (seen since reset, x, y) mm, ball_v (B,2)
+        mm/s), the step's estimate, ready for batch_features / batch_skill_commands."""
+        q = _quantize_ball(_rows(ball, (3,), "ball"))
+        if q.shape[0] != self.batch:
+            raise ValueError(f"ball has {q.shape[0]} rows, the filters {self.batch}")
+        counter = int(frame) & 0xFFFFFFFF
+        upd = self._lib.mirosot_ballfilter_update
+        for i in range(self.batch):
+            upd(self._filters + i, int(q[i, 0]), int(q[i, 1]), int(q[i, 2]), counter,
+                self._gain, self._period)
+        w = self._words
+        est = np.column_stack((w[:, 0] != 0, w[:, 1] / _Q, w[:, 2] / _Q))
+        return est, w[:, 3:5] / _Q
+
+
 def _host_quantizer(frame_address: int) -> tuple[Any, Any, Any] | None:
     """The C quantiser of engine_c/host (one call per step), writing straight into the
     engine's frame struct; None when that module is not built (numpy fallback)."""

@@ -188,6 +188,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
               opponent_tables: bytes | None = None) -> TrialStats:
     """Play and learn one trial of `cfg.trial_seconds` in `cfg.matches` matches against
     `opponent` (a tier, 'expert', or 'self' playing `opponent_tables`)."""
+    from engine_c import BallFilters
     from host_trainer.engine_team import opponent_team
     from sim.config import SimConfig, VisionConfig
     from sim.drive import DriveLimits
@@ -203,6 +204,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     opp = opponent_team(opponent, DriveLimits.from_config(sim_cfg), sim_cfg.fps,
                         opponent_tables)
     opp.reset(b, seeds[2])
+    balls = BallFilters(engine, b)  # type: ignore[arg-type]
     tracker = IntervalTracker(b)
     episodes = EpisodeState(b)
     traces = Traces(b, fq.n_joint, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
@@ -228,9 +230,10 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
                 _team_view(world.robots[:, 0, :, :2], sign),
                 _team_view(world.robots[:, 1, :, :2], sign))
 
-    def tick(frame0: object, final: bool, t: int) -> None:
+    def tick(frame0: object, seen_ball: tuple[np.ndarray, np.ndarray], final: bool,
+             t: int) -> None:
         nonlocal last_active
-        ball, ball_v, ours, theirs = truth()
+        ball, ball_v, ours, theirs = truth()  # the true state: rewards and success only
         ev = tracker.take_evidence(ball, ball_v, ours, theirs)
         running = episodes.action > 0
         success = episodes.judge(ev) & running
@@ -248,7 +251,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
             stats.successes[a] += int((success & (episodes.action == a + 1)).sum())
         playing = np.asarray(frame0.game_state) == STATE_PLAY  # type: ignore[attr-defined]
         decided = np.broadcast_to(playing[:, None] & (not final), (b, 4))
-        s = engine.batch_features(frame0.ball, ball_v, frame0.ours,  # type: ignore[attr-defined]
+        s = engine.batch_features(*seen_ball, frame0.ours,  # type: ignore[attr-defined]
                                   frame0.theirs)  # type: ignore[attr-defined]
         x, post = learner.posteriors(s)
         d = fq.decide(s, post, temperature, rng, held=hold.forced())
@@ -301,11 +304,12 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     frame0 = None
     for f in range(frames):
         frame0, frame1 = eyes.observe(world)
+        # the ball as the on-site step sees it: the last sighting and the filtered velocity
+        seen_ball = balls.update(frame0.ball, f)
         if f % k == 0:
-            tick(frame0, final=False, t=f // k)
-        _, ball_v, _, _ = truth()
+            tick(frame0, seen_ball, final=False, t=f // k)
         wheels = engine.batch_skill_commands(  # type: ignore[attr-defined]
-            frame0.ball, ball_v, frame0.ours, frame0.theirs, actions, frame0.game_state, prev,
+            *seen_ball, frame0.ours, frame0.theirs, actions, frame0.game_state, prev,
             stuck=stuck)
         prev = wheels.astype(np.int64)
         commands = np.stack((wheels.astype(np.float64), opp.act(frame1)), axis=1)
@@ -317,7 +321,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         stats.frames += int(live.sum())
         stats.opponent_half_frames += int(((ball_team[:, 0] > 0) & live).sum())
     if frame0 is not None:
-        tick(eyes.observe(world)[0], final=True, t=(frames - 1) // k + 1)
+        last = eyes.observe(world)[0]
+        tick(last, balls.update(last.ball, frames), final=True, t=(frames - 1) // k + 1)
     stats.goals_for = int(world.score[:, 0].sum())
     stats.goals_against = int(world.score[:, 1].sum())
     stats.wins = int((world.score[:, 0] > world.score[:, 1]).sum())

@@ -2,9 +2,11 @@
 
 Each scenario places the world in play, gives one field player (robot 1, the *agent*)
 one skill action for the whole episode, and drives our five robots through the C
-engine's batch skill entry point exactly as a training rollout does
-(`host_trainer.rollout`: noisy vision with latency, the true ball velocity, the
-acceleration limit relative to the previous command), with the engine's stuck detector
+engine's batch skill entry point as a training rollout does (`host_trainer.rollout`:
+noisy vision with latency, the acceleration limit relative to the previous command) but
+with the vision frame's ball and the true ball velocity - the skills' aims were measured
+so; training rollouts since session 5 see the ball as the on-site step estimates it
+(`engine_c.BallFilters`) - with the engine's stuck detector
 (the batch entry point's `stuck` state, as the single-step engine in matches). Our
 keeper is the engine's; our other field players get action 0 (stand still). Every
 `DECISION_FRAMES` frames the interval closes and

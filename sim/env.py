@@ -10,9 +10,10 @@ this module, so the simulator works without it.
     variables s1..s6 (Eq 20-25) as the C engine computes them
     (`engine_c.Engine.batch_features`, the function the engine's step uses, with
     the τ constants of `tables`, default the packaged tables) from team 0's noisy
-    vision frame and the true ball velocity in team 0's frame -- the same inputs
-    the trainer gives it (host_trainer/rollout.py), so a policy sees here what it
-    saw in training. Order: s1 ball position, s2 ball direction of motion,
+    vision frame, with the ball as the engine's step estimates it (the last sighting
+    and the filtered velocity, `engine_c.BallFilters`) -- the same inputs the trainer
+    gives it (host_trainer/rollout.py), so a policy sees here what it saw in training
+    and what it will see on site. Order: s1 ball position, s2 ball direction of motion,
     s3 competition, s4 cooperation, s5 own position, s6 kick target. An agent that
     vision did not see this frame gets all zeros (the engine's rule).
   - `"poses"`: float32, `POSES_DIM` = 47, from team 0's noisy vision frame in its
@@ -144,6 +145,11 @@ class MiroSotParallelEnv(ParallelEnv):
         self.frames = 0
         self.agents = list(self.possible_agents)
         self._frames = self.eyes.observe(self.world)
+        if self.engine is not None:
+            from engine_c import BallFilters
+
+            self._balls = BallFilters(self.engine, 1)
+        self._see_ball()
         return self._observations(), {agent: {} for agent in self.agents}
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
@@ -164,6 +170,7 @@ class MiroSotParallelEnv(ParallelEnv):
         goals = np.asarray(info.goals)[0]
         reward = float(goals[0] - goals[1])
         self._frames = self.eyes.observe(self.world)
+        self._see_ball()
         finished = bool(np.asarray(self.world.finished)[0])
         truncated = self.frames >= self.max_frames and not finished
         observations = self._observations()
@@ -182,12 +189,16 @@ class MiroSotParallelEnv(ParallelEnv):
             return self._feature_observations()
         return self._pose_observations()
 
+    def _see_ball(self) -> None:
+        """One step of the engine's ball filter on the new vision frame (frame counter =
+        frames played, as an engine reset at kick-off counts)."""
+        if self.engine is not None:
+            self._seen_ball = self._balls.update(self._frames[0].ball, self.frames)
+
     def features(self) -> np.ndarray:
         """(4, 6) float64 s1..s6 of players 1..4 on the current vision frame (Eq 20-25)."""
         frame = self._frames[0]
-        # the true ball velocity in team 0's frame, as host_trainer/rollout.py gives it
-        ball_v = self.world.ball_vel * self.world.team_sign(0)[:, None]
-        return self.engine.batch_features(frame.ball, ball_v, frame.ours, frame.theirs)[0]
+        return self.engine.batch_features(*self._seen_ball, frame.ours, frame.theirs)[0]
 
     def _feature_observations(self) -> dict[str, np.ndarray]:
         s = np.clip(self.features(), 0.0, 1.0).astype(np.float32)  # the engine keeps s in [0,1]

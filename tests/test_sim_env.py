@@ -43,7 +43,10 @@ def _random_actions(env: MiroSotParallelEnv, rng: np.random.Generator) -> dict:
 def test_features_equal_the_engines_batch_features_on_the_same_frame() -> None:
     from engine_c import Engine
 
+    from engine_c import BallFilters
+
     engine = Engine()  # a separate engine: the env's answers must not depend on its own
+    balls = BallFilters(engine, 1)  # the step's ball estimate from the same frames
     env = MiroSotParallelEnv(opponent="tier4", seconds=3.0, seed=5)
     obs, _ = env.reset(seed=5)
     rng = np.random.default_rng(5)
@@ -51,8 +54,7 @@ def test_features_equal_the_engines_batch_features_on_the_same_frame() -> None:
     unseen_players = 0
     while True:
         frame = env._frames[0]
-        sign = env.world.team_sign(0)[:, None]
-        s = engine.batch_features(frame.ball, env.world.ball_vel * sign, frame.ours,
+        s = engine.batch_features(*balls.update(frame.ball, env.frames), frame.ours,
                                   frame.theirs)[0]
         assert np.all((s >= 0.0) & (s <= 1.0))  # the engine's own range, not the env's clip
         for i, agent in enumerate(AGENTS):
@@ -73,16 +75,23 @@ def test_features_equal_the_engines_batch_features_on_the_same_frame() -> None:
 
 
 def test_features_see_the_ball_velocity_in_team_zeros_frame() -> None:
-    # s2 (Eq 21) is about the ball's direction of motion: rolling toward the opponent goal
-    # must give a smaller s2 than rolling toward our own goal, in either half
+    # s2 (Eq 21) is about the ball's direction of motion, as the engine's ball filter sees it
+    # over a few vision frames: rolling toward the opponent goal must give a smaller s2 than
+    # rolling toward our own goal, in either half
+    from sim.referee import Situation
+
     for half in (0, 1):
-        env = MiroSotParallelEnv(opponent="still", seconds=1.0, seed=0)
-        env.reset(seed=0)
-        env.world.half[:] = half
-        sign = env.world.team_sign(0)[0]
         s2 = []
         for vx in (1500.0, -1500.0):  # toward the opponent goal, then toward ours
+            env = MiroSotParallelEnv(opponent="still", keeper="still", seconds=1.0, seed=0)
+            env.reset(seed=0)
+            env.world.half[:] = half
+            env.world.situation[:] = int(Situation.PLAY)  # the kick-off would hold the ball
+            env.world.referee.restart_clocks(env.world.ball_pos, np.ones(1, dtype=bool))
+            sign = env.world.team_sign(0)[0]
             env.world.ball_vel[0] = (sign * vx, 0.0)
+            for _ in range(8):
+                env.step({})
             s2.append(env.features()[:, 1])
         assert np.all(s2[0] < s2[1]), (half, s2)
 
