@@ -41,9 +41,7 @@ def _random_actions(env: MiroSotParallelEnv, rng: np.random.Generator) -> dict:
 
 
 def test_features_equal_the_engines_batch_features_on_the_same_frame() -> None:
-    from engine_c import Engine
-
-    from engine_c import BallFilters
+    from engine_c import BallFilters, Engine
 
     engine = Engine()  # a separate engine: the env's answers must not depend on its own
     balls = BallFilters(engine, 1)  # the step's ball estimate from the same frames
