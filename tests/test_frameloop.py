@@ -305,5 +305,9 @@ def test_bridge_bench_reports_latency_keys() -> None:
     from firmware_bridge.bench import run_bridge_bench
 
     report = run_bridge_bench(frames=40, interval_s=0.003)
-    assert report["frames_answered"] >= 30
+    # how many frames are answered rather than skipped as stale depends on the machine's
+    # load (the loop answers the newest frame), so only the accounting is asserted here;
+    # the rates are measured in benchmarks/bridge.md
+    assert report["frames_answered"] >= 1
+    assert report["frames_answered"] + report["frames_dropped_stale"] <= report["frames_sent"]
     assert 0 < report["frame_latency_us_p50"] <= report["frame_latency_us_p99"]
