@@ -348,9 +348,8 @@ class BallFilters:
             raise ValueError(f"ball has {q.shape[0]} rows, the filters {self.batch}")
         counter = int(frame) & 0xFFFFFFFF
         upd = self._lib.mirosot_ballfilter_update
-        for i in range(self.batch):
-            upd(self._filters + i, int(q[i, 0]), int(q[i, 1]), int(q[i, 2]), counter,
-                self._gain, self._period)
+        for i, (seen, x, y) in enumerate(q.tolist()):  # Python ints: one cffi call per world
+            upd(self._filters + i, seen, x, y, counter, self._gain, self._period)
         w = self._words
         est = np.column_stack((w[:, 0] != 0, w[:, 1] / _Q, w[:, 2] / _Q))
         return est, w[:, 3:5] / _Q

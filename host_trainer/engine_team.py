@@ -54,6 +54,19 @@ class DecisionLog:
         }
 
 
+def joined_arrays(logs: list[DecisionLog]) -> dict[str, np.ndarray]:
+    """The logs' `arrays()` one after another (an empty log's shapes when there are none)."""
+    parts = [log.arrays() for log in logs] or [DecisionLog().arrays()]
+    return {k: np.concatenate([a[k] for a in parts]) for k in parts[0]}
+
+
+def decided_pairs(arrays: dict[str, np.ndarray]) -> np.ndarray:
+    """(N, 4) mask of the (decision, field player) pairs of `arrays()` that took an
+    action 1..6 (a player the engine did not see, or that did not decide, has 0)."""
+    acts = arrays["actions"]
+    return arrays["valid"] & (acts >= 1) & (acts <= 6)
+
+
 def _engine_struct(engine: object) -> object:
     """The engine_t behind an `engine_c.Engine` (its cffi struct).
 

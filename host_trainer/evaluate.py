@@ -48,7 +48,13 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import TABLES_PREFIX, DecisionLog, EngineTeam, opponent_team
+from host_trainer.engine_team import (
+    TABLES_PREFIX,
+    DecisionLog,
+    EngineTeam,
+    decided_pairs,
+    opponent_team,
+)
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
 SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}  # = attempts.SKILLS
@@ -198,7 +204,7 @@ def prediction_accuracy(tables: bytes, log: DecisionLog) -> float | None:
         return None
     a = log.arrays()
     acts = a["actions"]
-    mask = a["valid"] & (acts >= 1) & (acts <= 6)
+    mask = decided_pairs(a)
     if not mask.any():
         return None
     if engine_runs_pnn(tables):

@@ -194,7 +194,6 @@ class Traces:
         self.decay = gamma * lam
         self.horizon = trace_horizon(gamma, lam, cutoff)
         self.n_joint = n_joint
-        self.batch = batch
         # per slot: (b, i, j, w, idx) of the rules that fired at that tick
         self.slots: list[tuple[np.ndarray, ...] | None] = [None] * self.horizon
         self.tick = np.full(self.horizon, -1, dtype=np.int64)  # -1 = empty slot

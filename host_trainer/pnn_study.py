@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from host_trainer.engine_team import decided_pairs
 from host_trainer.float_policy import FixedLossPNN, FloatPolicy, pnn_from_tables
 from host_trainer.pnn import N_ACTIONS, PNN, joint_states, states_from_joint
 
@@ -229,14 +230,9 @@ def load_logs(paths: list[Path]) -> dict[str, np.ndarray]:
             ("states", "valid", "posteriors", "actions")}
 
 
-def valid_pairs(log: dict[str, np.ndarray]) -> np.ndarray:
-    """(N, 4) mask of the (decision, player) pairs that took an action 1..6."""
-    return log["valid"] & (log["actions"] >= 1) & (log["actions"] <= N_ACTIONS)
-
-
 def engine_accuracy(log: dict[str, np.ndarray]) -> float:
     """The logged engine PNN's accuracy: argmax of its posteriors vs the action taken."""
-    mask = valid_pairs(log)
+    mask = decided_pairs(log)
     return float((np.argmax(log["posteriors"], -1)[mask] + 1 == log["actions"][mask]).mean())
 
 
@@ -244,7 +240,7 @@ def rows(log: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray
     """(joint states (R,24), agent (R,), action (R,)) of the valid (decision, player) pairs
     in decision order."""
     x = joint_states(log["states"])
-    mask = valid_pairs(log)
+    mask = decided_pairs(log)
     agent = np.broadcast_to(np.arange(4), mask.shape)
     return x[mask], agent[mask], log["actions"][mask]
 
@@ -296,7 +292,7 @@ def stream_pnn(x: np.ndarray, agent: np.ndarray, action: np.ndarray, sigma: floa
 def accuracies(policy: FloatPolicy, pnn: PNN, log: dict[str, np.ndarray]) -> dict[str, float]:
     """static and consistent accuracy of `pnn` on `log` (module docstring)."""
     s = log["states"]
-    mask = valid_pairs(log)
+    mask = decided_pairs(log)
     x = joint_states(s)
     pred = pnn.predict(x.reshape(-1, x.shape[-1])).reshape(mask.shape)
     decided = with_pnn(policy, pnn).decide(s)
@@ -334,7 +330,7 @@ def study(tables_path: Path, train: list[Path], test: list[Path], sigmas: list[f
     policy = FloatPolicy.from_tables(data)
     base = pnn_from_tables(data)
     tr, te = load_logs(train), load_logs(test)
-    mask = valid_pairs(te)
+    mask = decided_pairs(te)
     engine_acc = engine_accuracy(te)
     agree = float((policy.decide(te["states"])[mask] == te["actions"][mask]).mean())
     print(f"test pairs {int(mask.sum())}; engine accuracy {engine_acc:.4f}; float policy "

@@ -29,21 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import DecisionLog
+from host_trainer.engine_team import decided_pairs, joined_arrays
 from host_trainer.float_policy import FloatPolicy
 from host_trainer.train import ACTION_NAMES
-
-
-def recorded_states(logs: list[DecisionLog]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(states (N, 4, 6), reference actions (N, 4), mask (N, 4) of field players that
-    decided) over the logs."""
-    parts = [log.arrays() for log in logs if len(log)]
-    if not parts:
-        return np.zeros((0, 4, 6)), np.zeros((0, 4), dtype=np.int64), np.zeros((0, 4), bool)
-    states = np.concatenate([a["states"] for a in parts])
-    actions = np.concatenate([a["actions"] for a in parts])
-    mask = np.concatenate([a["valid"] & (a["actions"] >= 1) for a in parts])
-    return states, actions, mask
 
 
 def deviation_report(reference: np.ndarray, decided: dict[str, np.ndarray]) -> dict[str, Any]:
@@ -78,10 +66,11 @@ def compare(reference_tables: bytes, tables: dict[str, bytes], opponents: list[s
     from host_trainer.evaluate import play_evaluation
 
     logs = [play_evaluation(reference_tables, o, matches, seed, seconds).log for o in opponents]
-    states, actions, mask = recorded_states(logs)
-    decided = {name: FloatPolicy.from_tables(data).decide(states)[mask]
+    a = joined_arrays(logs)
+    mask = decided_pairs(a)
+    decided = {name: FloatPolicy.from_tables(data).decide(a["states"])[mask]
                for name, data in tables.items()}
-    report = deviation_report(actions[mask], decided)
+    report = deviation_report(a["actions"][mask], decided)
     report.update({"opponents": opponents, "matches": matches, "seed": seed,
                    "seconds": seconds})
     return report

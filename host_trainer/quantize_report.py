@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import DecisionLog
+from host_trainer.engine_team import DecisionLog, decided_pairs, joined_arrays
 from host_trainer.float_policy import FloatPolicy
 
 AIM = 0.99
@@ -39,18 +39,14 @@ def agreement_report(policy: FloatPolicy, logs: list[DecisionLog]) -> dict[str, 
     - prediction_agreement: the float PNN's most probable action vs the engine's;
     - posterior_error: quantiles of max_K |P_float - P_engine| per decision.
     """
-    parts = [log.arrays() for log in logs if len(log)]
-    if not parts:
+    a = joined_arrays(logs)
+    s, fixed, engine_post = a["states"], a["actions"], a["posteriors"]
+    mask = decided_pairs(a)
+    n = int(mask.sum())
+    if n == 0:
         return {"decisions": 0, "agree": 0, "agreement": None,
                 "agreement_given_posteriors": None, "prediction_agreement": None,
                 "posterior_error": None, "aim": AIM, "met": False}
-    s = np.concatenate([a["states"] for a in parts])
-    fixed = np.concatenate([a["actions"] for a in parts])
-    engine_post = np.concatenate([a["posteriors"] for a in parts])
-    mask = np.concatenate([a["valid"] & (a["actions"] >= 1) for a in parts])
-    n = int(mask.sum())
-    if n == 0:
-        return agreement_report(policy, [])
     float_actions = policy.decide(s)
     agree = int((float_actions[mask] == fixed[mask]).sum())
     out: dict[str, Any] = {"decisions": n, "agree": agree, "agreement": agree / n,

@@ -145,19 +145,25 @@ TERM_NAMES = ("eq27_score", "eq28_distance", "eq29_possession_ratio", "eq30_poss
 
 def reward_terms(ev: Evidence, success: np.ndarray, w: RewardWeights) -> np.ndarray:
     """(5, B, 4) the five terms of TERM_NAMES per agent; the team terms Eq 27-29 are the
-    match's (before Eq 35 splits them), repeated for each agent. For the metrics: which
-    term carries the signal the agents learn from."""
+    match's (before Eq 35 splits them), repeated for each agent. `combine_terms` gives
+    Eq 32 and 33 from them; the metrics sum them per term."""
     b = ev.goals_for.shape[0]
     team = [np.broadcast_to(f(ev, w)[:, None], (b, 4))
             for f in (score_reward, distance_reward, possession_ratio_reward)]
     return np.stack([*team, possession_change_reward(ev, w), right_action_reward(success, w)])
 
 
+def combine_terms(terms: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(r^G (B,), r^L (B, 4)) from `reward_terms`: Eq 32 r^G = r^1 + r^2 + r^3 and
+    Eq 33 r^L = r^4 + r^5."""
+    return terms[0, :, 0] + terms[1, :, 0] + terms[2, :, 0], terms[3] + terms[4]
+
+
 def team_reward(ev: Evidence, w: RewardWeights) -> np.ndarray:
     """Eq 32: r^G = r^1 + r^2 + r^3, (B,)."""
-    return score_reward(ev, w) + distance_reward(ev, w) + possession_ratio_reward(ev, w)
+    return combine_terms(reward_terms(ev, np.zeros((ev.goals_for.shape[0], 4), bool), w))[0]
 
 
 def individual_reward(ev: Evidence, success: np.ndarray, w: RewardWeights) -> np.ndarray:
     """Eq 33: r^L = r^4 + r^5, (B, 4)."""
-    return possession_change_reward(ev, w) + right_action_reward(success, w)
+    return combine_terms(reward_terms(ev, success, w))[1]

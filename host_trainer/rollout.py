@@ -25,13 +25,7 @@ from host_trainer.assign import AssignWeights, active_player, assign_rewards, as
 from host_trainer.config import TrainConfig
 from host_trainer.fql import FuzzyQ, Traces, q_value, td_delta
 from host_trainer.pnn import PNN, joint_states, states_from_joint
-from host_trainer.rewards import (
-    IntervalTracker,
-    RewardWeights,
-    individual_reward,
-    reward_terms,
-    team_reward,
-)
+from host_trainer.rewards import IntervalTracker, RewardWeights, combine_terms, reward_terms
 from host_trainer.success import OWNER_US, EpisodeState
 
 STATE_PLAY = 1
@@ -240,13 +234,11 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         holds = ((ev.owner_end == OWNER_US)[:, None]
                  & (ev.last_ours_end[:, None] == np.arange(1, 5)[None, :]))
         delta_k = assignment_factors(last_active, success, holds, learner.aw)
-        r = assign_rewards(team_reward(ev, learner.rw), individual_reward(ev, success,
-                                                                          learner.rw), delta_k)
+        terms = reward_terms(ev, success, learner.rw)
+        r = assign_rewards(*combine_terms(terms), delta_k)
         r_acc[:] += np.where(pending, r, 0.0)
-        if pending.any():
-            terms = reward_terms(ev, success, learner.rw)
-            for n in range(len(stats.reward_terms)):
-                stats.reward_terms[n] += float(terms[n][pending].sum())
+        stats.reward_terms = [total + float(v) for total, v in
+                              zip(stats.reward_terms, terms[:, pending].sum(axis=1), strict=True)]
         for a in range(6):
             stats.successes[a] += int((success & (episodes.action == a + 1)).sum())
         playing = np.asarray(frame0.game_state) == STATE_PLAY  # type: ignore[attr-defined]
