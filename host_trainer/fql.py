@@ -247,6 +247,30 @@ class Traces:
         np.add.at(out, np.concatenate(flats), np.concatenate(contribs))
 
 
+def apply_baseline(q: np.ndarray, v: np.ndarray, traces: Traces, delta: np.ndarray) -> None:
+    """Advantage form, the state-value half: v_j += Delta_V e_j (Eq 18 on the rule traces,
+    `traces` built with n_joint 1) and the same shift of every q(j, ., .), so that
+    A = q - v is untouched and the greedy decision (V cancels in the argmax) too.
+    q (4, 729, 6, K), v (4, 729), delta (B, 4) = lr [r + gamma V(s') - V(s)]."""
+    dv = np.zeros_like(v)
+    traces.apply(dv, delta)
+    v += dv
+    q += dv[:, :, None, None]
+
+
+def apply_latest(q: np.ndarray, alpha_bar: np.ndarray, joint_idx: np.ndarray,
+                 delta: np.ndarray) -> None:
+    """q[i, j, l_bij] += delta[b, i] alpha_bar[b, i, j] over the fired rules of one decision
+    (no trace): the advantage form's -lr A(s_k, a_k) term, applied once to the decision
+    it belongs to. alpha_bar, joint_idx (B, 4, 729), delta (B, 4)."""
+    b, i, j = np.nonzero((alpha_bar > 0.0) & (delta[..., None] != 0.0))
+    if b.size == 0:
+        return
+    n_joint = q.shape[2] * q.shape[3]
+    flat = (i * N_RULES + j) * n_joint + joint_idx[b, i, j]
+    np.add.at(q.reshape(-1), flat, delta[b, i] * alpha_bar[b, i, j])
+
+
 @dataclass
 class Decision:
     """One decision tick of B matches x 4 agents."""
@@ -287,10 +311,17 @@ class FuzzyQ:
         self.mf_a, self.mf_b, self.mf_c = (np.asarray(v, dtype=np.float64) for v in (a, b, c))
         self.prune = float(prune)
         self.q = np.full((N_AGENTS, N_RULES, N_ACTIONS, self.k), float(initial_q))
+        # per-rule state values of the advantage form (TrainConfig.value_form); q holds
+        # v + A there, so everything that reads q (selection, sharing, export) is unchanged
+        self.v = np.zeros((N_AGENTS, N_RULES))
 
     @property
     def n_joint(self) -> int:
         return N_ACTIONS * self.k
+
+    def rule_value(self, alpha_bar: np.ndarray) -> np.ndarray:
+        """Advantage form: V(s) = sum_j alpha_bar_j v_j of every agent, (B, 4, 729) -> (B, 4)."""
+        return np.einsum("bij,ij->bi", alpha_bar, self.v)
 
     def strengths(self, s: np.ndarray) -> np.ndarray:
         """s (..., 6) -> alpha_bar (..., 729)."""

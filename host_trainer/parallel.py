@@ -415,6 +415,10 @@ class ParallelTrainer(Trainer):
     trials played by a WorkerPool, the master learner holding the merged tables."""
 
     def __init__(self, cfg: TrainConfig, out_dir: str | Path, pool: WorkerPool) -> None:
+        if cfg.value_form != "q":
+            pool.close()
+            raise ValueError("value_form = 'advantage' runs in one process only: the "
+                             "workers do not exchange the rule values v")
         super().__init__(cfg, out_dir)
         self.pool = pool
         self.workers = pool.workers

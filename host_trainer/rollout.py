@@ -10,9 +10,8 @@ Q-learning selection (Eq 12-16, 26), the TD update of the transition that ends h
 samples of that transition. A match outside play makes no decision; the reward of
 its frames joins the pending transition, which closes at the next decision in play.
 
-Known simplification: the ball velocity given to the engine's features is the true
-one in our frame (the batch entry point takes it as an input; on site the engine's
-ball filter estimates it from vision).
+The ball the engine's batch entry points are given is the on-site step's own estimate
+(engine_c.BallFilters: the last sighting and the filtered velocity), not the truth.
 """
 
 from __future__ import annotations
@@ -23,7 +22,7 @@ import numpy as np
 
 from host_trainer.assign import AssignWeights, active_player, assign_rewards, assignment_factors
 from host_trainer.config import TrainConfig
-from host_trainer.fql import FuzzyQ, Traces, q_value, td_delta
+from host_trainer.fql import FuzzyQ, Traces, apply_baseline, apply_latest, q_value, td_delta
 from host_trainer.pnn import PNN, joint_states, states_from_joint
 from host_trainer.rewards import IntervalTracker, RewardWeights, combine_terms, reward_terms
 from host_trainer.success import OWNER_US, EpisodeState
@@ -67,6 +66,8 @@ class Learner:
             self.consequents = expert_consequents()
             warm_start_expert(self.fq.q, self.consequents, cfg.initial_expert_q)
         self.pnn = PNN.from_config(cfg)
+        self.warming = cfg.warm_start_trials > 0
+        """True until release_warm_start (TrainConfig.warm_start_trials)."""
         self.rw = RewardWeights(cfg.reward_score, cfg.reward_tau, cfg.reward_possession_ratio,
                                 cfg.reward_possession_change, cfg.reward_right_action)
         self.aw = AssignWeights(cfg.w_role_active, cfg.w_role_helper, cfg.w_action_success,
@@ -89,6 +90,7 @@ class Learner:
     def release_warm_start(self) -> None:
         """End of the warm start (TrainConfig.warm_start_trials): `release_warm_start`."""
         release_warm_start(self.fq.q, self.consequents, self.cfg.warm_start_margin)
+        self.warming = False
 
     def preferred(self, x: np.ndarray, agents: np.ndarray) -> np.ndarray:
         """The action Q now prefers (greedy) for stored joint states x (N, 24) of agents."""
@@ -203,6 +205,14 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     episodes = EpisodeState(b)
     traces = Traces(b, fq.n_joint, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
                     cfg.trace_kind)
+    advantage = cfg.value_form == "advantage"
+    # advantage form: the rule traces of v (one entry per rule) beside the joint-action
+    # traces of A, and the pending decision's strengths / joint indices for its -A term
+    v_traces = Traces(b, 1, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff, cfg.trace_kind)
+    no_index = np.zeros((b, 4, fq.q.shape[1]), dtype=np.int64)
+    alpha_prev = np.zeros((b, 4, fq.q.shape[1]))
+    idx_prev = np.zeros((b, 4, fq.q.shape[1]), dtype=np.int64)
+    v_prev = np.zeros((b, 4))
     stats = TrialStats(matches=b)
     hold = ExplorationHold(b, cfg.explore_hold)
     actions = np.zeros((b, 5), dtype=np.int64)
@@ -249,9 +259,23 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         d = fq.decide(s, post, temperature, rng, held=hold.forced())
         hold.update(d.actions, d.greedy_actions, decided)
         closing = pending & (decided | final)
-        # Eq 17 with V(s_t+1) of this tick, then Eq 18 on the traces of the past ticks
-        delta = np.where(closing, td_delta(r_acc, cfg.gamma, d.value, q_prev, lr), 0.0)
-        traces.apply(fq.q, delta)
+        if advantage:
+            # TrainConfig.value_form 'advantage': Delta_V = lr [r + gamma V(s') - V(s)] on
+            # the traces of v and of A (the lambda-return's TD sum, Eq 17-19 with V for
+            # Q), and -lr A(s, a) once on the closing decision's own rules. In the warm
+            # start only v is learned: the expert q(j, expert) then equal v_j (A = 0), and
+            # the -1000 of the other actions would make A(s, a) meaningless
+            v_now = fq.rule_value(d.alpha_bar)
+            delta = np.where(closing, td_delta(r_acc, cfg.gamma, v_now, v_prev, lr), 0.0)
+            apply_baseline(fq.q, fq.v, v_traces, delta)
+            if not learner.warming:
+                traces.apply(fq.q, delta)
+                apply_latest(fq.q, alpha_prev, idx_prev,
+                             np.where(closing, -lr * (q_prev - v_prev), 0.0))
+        else:
+            # Eq 17 with V(s_t+1) of this tick, then Eq 18 on the traces of the past ticks
+            delta = np.where(closing, td_delta(r_acc, cfg.gamma, d.value, q_prev, lr), 0.0)
+            traces.apply(fq.q, delta)
         if closing.any() and learner.learns_pnn:
             pnn.record_rewards(a_prev[closing], r_acc[closing])
             # every closing transition feeds Eq 10; only every pnn_add_stride-th decision
@@ -266,6 +290,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         if final:
             return
         traces.advance()
+        v_traces.advance()
         if decided.any() and learner.learns_pnn:  # no predictor, nothing to track or count
             before = (pnn.correct, pnn.predicted)
             pnn.track(np.argmax(post, axis=-1)[decided] + 1, d.actions[decided])
@@ -281,6 +306,11 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
             q_now = q_value(d.alpha_bar, fq.q_selected(idx))  # Eq 16
             traces.push(d.alpha_bar, idx, decided)
             q_prev[:] = np.where(decided, q_now, q_prev)
+            if advantage:
+                v_traces.push(d.alpha_bar, no_index, decided)
+                v_prev[:] = np.where(decided, fq.rule_value(d.alpha_bar), v_prev)
+                alpha_prev[:] = np.where(decided[..., None], d.alpha_bar, alpha_prev)
+                idx_prev[:] = np.where(decided[..., None], idx, idx_prev)
             x_prev[:] = np.where(decided[..., None], x, x_prev)
             a_prev[:] = np.where(decided, d.actions, a_prev)
             t_prev[:] = np.where(decided, t, t_prev)

@@ -140,6 +140,8 @@ class Trainer:
 
     def arrays(self) -> dict[str, np.ndarray]:
         out = {"q": self.learner.fq.q, **self.learner.pnn.state_arrays()}
+        if self.cfg.value_form == "advantage":
+            out["v"] = self.learner.fq.v
         if self.selfplay_tables is not None:  # the self-play snapshot, as table bytes
             out["selfplay_tables"] = np.frombuffer(self.selfplay_tables, dtype=np.uint8)
         return out
@@ -165,10 +167,15 @@ class Trainer:
             raise ValueError(f"checkpoint q has shape {arrays['q'].shape}, "
                              f"expected {self.learner.fq.q.shape}")
         self.learner.fq.q[:] = arrays["q"]
+        if self.cfg.value_form == "advantage":
+            if arrays.get("v") is None or arrays["v"].shape != self.learner.fq.v.shape:
+                raise ValueError("checkpoint of an advantage-form run without its rule values v")
+            self.learner.fq.v[:] = arrays["v"]
         self.learner.pnn.load_arrays(arrays)
         self.rng = rng_from_state(meta["rng"])
         self.curriculum.load_state(meta["curriculum"])
         self.trial = int(meta["trial"])
+        self.learner.warming = self.trial < self.cfg.warm_start_trials
         self.period = meta["period"]
         self.period_trials = int(meta["period_trials"])
         self.rows = meta["rows"]
@@ -192,6 +199,8 @@ class Trainer:
         self.period_trials += 1
         if sharing_due(self.trial, cfg.sharing_period):
             share_q(self.learner.fq.q)  # Eq 34
+            if cfg.value_form == "advantage":
+                share_q(self.learner.fq.v)  # the rule values too: q = v + A stays consistent
         if cfg.warm_start_trials and self.trial == cfg.warm_start_trials:
             self.learner.release_warm_start()
         if cfg.pnn_relabel_period and self.trial % cfg.pnn_relabel_period == 0:
