@@ -50,7 +50,11 @@ def _register_export_eval(commands: Any) -> None:
     ex = commands.add_parser("export", help="write a run's learned tables for the engine")
     ex.add_argument("run", help="run directory (its checkpoint.npz)")
     ex.add_argument("--out", required=True, help="table file to write (e.g. team.bin)")
-    ex.add_argument("--compact", action="store_true", help="greedy consequents, no q values")
+    form = ex.add_mutually_exclusive_group()
+    form.add_argument("--compact", action="store_true",
+                      help="greedy consequents, no q values (Eq 15, 26)")
+    form.add_argument("--vote", action="store_true",
+                      help="greedy consequents as a one-hot q-max vote, as the expert rules play")
     ex.add_argument("--c-source", metavar="FILE.c", help="also write the bytes as C (and .h)")
     ex.add_argument("--raw-q", action="store_true",
                     help="q values unscaled (default: scaled to max |q| = 8192, same decisions)")
@@ -88,7 +92,7 @@ def _export(args: argparse.Namespace) -> int:
 
     try:
         data, summary = export_tables(args.run, compact=args.compact,
-                                      scale_q=not args.raw_q)
+                                      scale_q=not args.raw_q, vote=args.vote)
         atomic_write(Path(args.out), data)
         if args.c_source:
             c_path, h_path = write_c_source(data, args.c_source)

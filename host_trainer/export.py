@@ -15,7 +15,13 @@ From the run's checkpoint (its latest state) the tables carry:
   to the lower action, as the engine's argmax. A rule whose q block is constant
   (never updated in learning) keeps the consequent of the packaged default
   (expert) tables: an untrained rule has no preferred action of its own. With
-  `--compact` these consequents are the whole policy (no q values).
+  `--compact` these consequents are the whole policy (no q values), combined by
+  Eq 15 and Eq 26. With `--vote` they are played as the expert rule base is
+  (engine_c/make_default.py): one-hot q values with q-max selection, i.e. the action
+  with the largest summed strength of the rules that choose it, no teammates in the
+  joint action (the PNN is not consulted). The learned rule base is then judged by its
+  consequents alone, without the q-max sum's mixing of the actions' values across
+  neighbouring rules (docs/training.md "Which decisions did learning change").
 - **q scale**: the engine only ranks q values (per-rule argmax of the marginal q,
   Eq 12-13, and q-max's argmax of sum_j alpha_bar_j q_j), and every one of these is
   linear in q, so multiplying all q by one c > 0 leaves every decision unchanged.
@@ -165,15 +171,24 @@ def q_scale(q: np.ndarray) -> float:
 
 
 def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool = False,
-                      scale_q: bool = True) -> tuple[bytes, float]:
+                      scale_q: bool = True, vote: bool = False) -> tuple[bytes, float]:
     """(table bytes, q scale) of a learning state: the four agents' q (4, 729, 6, 6^m)
     and the PNN, as the module docstring describes (also the self-play snapshot)."""
     import engine_c
-    from engine_c.tables import build_tables, read_tables
+    from engine_c.tables import PARAM_INDEX, build_tables, read_tables
 
+    if compact and vote:
+        raise ValueError("choose one of compact (Eq 15, 26) and vote (one-hot q-max)")
     base = read_tables(engine_c.default_tables())
     shared = q.mean(axis=0)
     cons = greedy_consequents(shared, default_consequents())
+    if vote:
+        votes = np.zeros((cons.size, 6))
+        votes[np.arange(cons.size), cons - 1] = 1.0
+        params = table_params(cfg)
+        params[PARAM_INDEX["selection_mode"]] = 1.0  # q-max over one-hot q: the vote
+        return build_tables(cons, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c,
+                            params=params, q_values=votes, n_joint_teammates=0), 1.0
     scale = q_scale(shared) if scale_q and not compact else 1.0
     data = build_tables(
         cons, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c, params=table_params(cfg),
@@ -184,25 +199,28 @@ def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool =
     return data, scale
 
 
-def export_tables(run_dir: str | Path, compact: bool = False,
-                  scale_q: bool = True) -> tuple[bytes, dict[str, Any]]:
+def export_tables(run_dir: str | Path, compact: bool = False, scale_q: bool = True,
+                  vote: bool = False) -> tuple[bytes, dict[str, Any]]:
     """(table bytes, a summary of what was exported) for a run's checkpoint."""
-    data, summary, _ = export_state(load_run(run_dir), compact, scale_q)
+    data, summary, _ = export_state(load_run(run_dir), compact, scale_q, vote)
     return data, summary
 
 
-def export_state(run: RunState, compact: bool = False,
-                 scale_q: bool = True) -> tuple[bytes, dict[str, Any], PNN]:
+def export_state(run: RunState, compact: bool = False, scale_q: bool = True,
+                 vote: bool = False) -> tuple[bytes, dict[str, Any], PNN]:
     """(table bytes, summary, the relabelled PNN they hold) for a loaded run; the PNN is
     returned so a caller building the float policy too relabels only once."""
     cfg = run.config
     pnn, moved, settled = policy_pnn(run)
-    data, scale = tables_from_state(cfg, run.q, pnn, compact, scale_q)
+    data, scale = tables_from_state(cfg, run.q, pnn, compact, scale_q, vote)
     constant = run.shared_q.reshape(729, -1)
+    form = "compact" if compact else "vote" if vote else "full"
+    cons = greedy_consequents(run.shared_q, default_consequents())
     summary = {
-        "run": str(run.run_dir), "trial": run.trial, "form": "compact" if compact else "full",
+        "run": str(run.run_dir), "trial": run.trial, "form": form,
+        "rules_changed_from_default": int((cons != default_consequents()).sum()),
         "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest(),
-        "n_joint_teammates": cfg.n_joint_teammates,
+        "n_joint_teammates": 0 if vote else cfg.n_joint_teammates,
         "q_source": "mean of the 4 agents' q tables (Eq 34)",
         "agent_spread": run.agent_spread, "q_scale": scale,
         "learned_rules": int((constant.max(axis=1) != constant.min(axis=1)).sum()),

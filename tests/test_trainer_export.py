@@ -155,6 +155,33 @@ def test_compact_export_is_the_greedy_consequents(run_dir: Path) -> None:
     assert rep["agreement"] >= 0.99
 
 
+def test_vote_export_is_the_greedy_consequents_voted(run_dir: Path, tmp_path: Path) -> None:
+    """--vote: the greedy consequents as one-hot q with q-max selection and no teammates;
+    a run whose greedy consequents are the expert rules then decides as the expert team."""
+    from host_trainer.engine_team import expert_consequents, expert_tables
+
+    data, summary = export_tables(run_dir, vote=True)
+    t = read_tables(data)
+    want = greedy_consequents(load_run(run_dir).shared_q, default_consequents())
+    assert summary["form"] == "vote" and summary["n_joint_teammates"] == 0
+    assert t.consequents.tolist() == want.tolist() and t.params["selection_mode"] == 1
+    assert t.n_joint_teammates == 0
+    one_hot = np.zeros((729, 6))
+    one_hot[np.arange(729), want - 1] = 1.0
+    np.testing.assert_array_equal(t.q_values, one_hot)
+    with pytest.raises(ValueError, match="choose one"):
+        export_tables(run_dir, compact=True, vote=True)
+    tr = make_run(tmp_path, seed=6, m=1)
+    cons = expert_consequents()
+    tr.learner.fq.q[:] = -1.0
+    tr.learner.fq.q[:, np.arange(729), cons - 1, 2] = 4.0  # the expert action's best entry
+    tr.save()
+    voted, _ = export_tables(tmp_path, vote=True)
+    played = play_evaluation(expert_tables(), "tier2", 1, 3, seconds=10.0)
+    rep = agreement_report(FloatPolicy.from_tables(voted), [played.log])
+    assert rep["decisions"] > 100 and rep["agreement"] == 1.0
+
+
 def test_greedy_consequents_hand_case() -> None:
     q = np.zeros((729, 6, 36))
     q[5, 2, 7] = 1.0  # rule 5: best joint action has own action 3
@@ -193,6 +220,9 @@ def test_cli_export_and_bad_input(run_dir: Path, tmp_path: Path,
     summary = json.loads(capsys.readouterr().out)
     assert summary["form"] == "compact" and out.stat().st_size == summary["bytes"]
     engine_c.Engine(out.read_bytes())
+    with pytest.raises(SystemExit):  # argparse: --compact and --vote exclude each other
+        main(["export", str(run_dir), "--out", str(out), "--compact", "--vote"])
+    capsys.readouterr()
     # no run there, an empty directory, a corrupted checkpoint: clear errors, exit 2
     assert main(["export", str(tmp_path / "nope"), "--out", str(out)]) == 2
     assert "does not exist" in capsys.readouterr().err
