@@ -22,11 +22,18 @@ from engine_c.tables import build_tables
 DEFAULT_PATH = Path(__file__).resolve().parent / "data" / "default.bin"
 
 
-def default_table_bytes() -> bytes:
-    consequents = np.asarray(compile_rules(expert_text()))
+def one_hot_votes(consequents: np.ndarray) -> np.ndarray:
+    """(729, 6) q values that make q-max a fuzzy vote of the rules' consequents (1..6)."""
+    consequents = np.asarray(consequents)
     votes = np.zeros((consequents.size, 6))
     votes[np.arange(consequents.size), consequents - 1] = 1.0
-    return build_tables(consequents, q_values=votes, params={"selection_mode": 1.0})
+    return votes
+
+
+def default_table_bytes() -> bytes:
+    consequents = np.asarray(compile_rules(expert_text()))
+    return build_tables(consequents, q_values=one_hot_votes(consequents),
+                        params={"selection_mode": 1.0})
 
 
 def main() -> int:

@@ -175,6 +175,7 @@ def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool =
     """(table bytes, q scale) of a learning state: the four agents' q (4, 729, 6, 6^m)
     and the PNN, as the module docstring describes (also the self-play snapshot)."""
     import engine_c
+    from engine_c.make_default import one_hot_votes
     from engine_c.tables import PARAM_INDEX, build_tables, read_tables
 
     if compact and vote:
@@ -182,20 +183,20 @@ def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool =
     base = read_tables(engine_c.default_tables())
     shared = q.mean(axis=0)
     cons = greedy_consequents(shared, default_consequents())
-    if vote:
-        votes = np.zeros((cons.size, 6))
-        votes[np.arange(cons.size), cons - 1] = 1.0
-        params = table_params(cfg)
-        params[PARAM_INDEX["selection_mode"]] = 1.0  # q-max over one-hot q: the vote
-        return build_tables(cons, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c,
-                            params=params, q_values=votes, n_joint_teammates=0), 1.0
-    scale = q_scale(shared) if scale_q and not compact else 1.0
-    data = build_tables(
-        cons, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c, params=table_params(cfg),
-        q_values=None if compact else (scale * shared).reshape(729, -1),
-        n_joint_teammates=cfg.n_joint_teammates,
-        pnn_samples=pnn.stored(), pnn_class_counts=[int(v) for v in pnn.class_count],
-        pnn_losses=[float(v) for v in pnn.losses()], pnn_max_per_class=cfg.pnn_max_per_class)
+    params = table_params(cfg)
+    if vote:  # as the expert rule base: q-max over one-hot q, no teammates, no PNN
+        params[PARAM_INDEX["selection_mode"]] = 1.0
+        form: dict[str, Any] = {"q_values": one_hot_votes(cons), "n_joint_teammates": 0}
+        scale = 1.0
+    else:
+        scale = q_scale(shared) if scale_q and not compact else 1.0
+        form = {"q_values": None if compact else (scale * shared).reshape(729, -1),
+                "n_joint_teammates": cfg.n_joint_teammates, "pnn_samples": pnn.stored(),
+                "pnn_class_counts": [int(v) for v in pnn.class_count],
+                "pnn_losses": [float(v) for v in pnn.losses()],
+                "pnn_max_per_class": cfg.pnn_max_per_class}
+    data = build_tables(cons, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c, params=params,
+                        **form)
     return data, scale
 
 
@@ -215,10 +216,11 @@ def export_state(run: RunState, compact: bool = False, scale_q: bool = True,
     data, scale = tables_from_state(cfg, run.q, pnn, compact, scale_q, vote)
     constant = run.shared_q.reshape(729, -1)
     form = "compact" if compact else "vote" if vote else "full"
-    cons = greedy_consequents(run.shared_q, default_consequents())
+    fallback = default_consequents()
+    cons = greedy_consequents(run.shared_q, fallback)
     summary = {
         "run": str(run.run_dir), "trial": run.trial, "form": form,
-        "rules_changed_from_default": int((cons != default_consequents()).sum()),
+        "rules_changed_from_default": int((cons != fallback).sum()),
         "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest(),
         "n_joint_teammates": 0 if vote else cfg.n_joint_teammates,
         "q_source": "mean of the 4 agents' q tables (Eq 34)",

@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.config import TrainConfig
+from host_trainer.config import TIERS, TrainConfig
 from host_trainer.rewards import TERM_NAMES
+from host_trainer.train import ACTION_NAMES as ACTIONS
 
-ACTIONS = ("shoot", "dribble", "pass", "intercept", "clear", "mark")
 DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "default.toml"
 NO_EXPLORATION = 1e-9
 """Eq 14's temperature for the study: the -1000 gap makes every draw the greedy vote."""
@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.trials < 2:
             raise ValueError("--trials must be >= 2 (a standard error needs two)")
         cfg = TrainConfig.from_toml(args.config)
-        if args.opponent not in ("tier1", "tier2", "tier3", "tier4", "expert"):
+        if args.opponent not in (*TIERS, "expert"):
             raise ValueError(f"opponent {args.opponent!r} is not tier1..tier4 or expert")
         result = run_study(cfg, changes, args.opponent, args.trials)
     except ValueError as err:

@@ -22,7 +22,15 @@ import numpy as np
 
 from host_trainer.assign import AssignWeights, active_player, assign_rewards, assignment_factors
 from host_trainer.config import TrainConfig
-from host_trainer.fql import FuzzyQ, Traces, apply_baseline, apply_latest, q_value, td_delta
+from host_trainer.fql import (
+    N_RULES,
+    FuzzyQ,
+    Traces,
+    apply_baseline,
+    apply_latest,
+    q_value,
+    td_delta,
+)
 from host_trainer.pnn import PNN, joint_states, states_from_joint
 from host_trainer.rewards import IntervalTracker, RewardWeights, combine_terms, reward_terms
 from host_trainer.success import OWNER_US, EpisodeState
@@ -175,6 +183,44 @@ class ExplorationHold:
         self.left = np.where(decided, self.left, 0)
 
 
+class AdvantageUpdate:
+    """The advantage form's state within a trial (TrainConfig.value_form 'advantage'): the
+    rule traces of v (one entry per rule) beside the joint-action traces of A, and the
+    pending decision's strengths, joint indices and V(s) for its -A term."""
+
+    def __init__(self, cfg: TrainConfig, batch: int) -> None:
+        self.gamma = cfg.gamma
+        self.traces = Traces(batch, 1, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
+                             cfg.trace_kind)
+        self.no_index = np.zeros((batch, 4, N_RULES), dtype=np.int64)
+        self.alpha = np.zeros((batch, 4, N_RULES))
+        self.idx = np.zeros((batch, 4, N_RULES), dtype=np.int64)
+        self.v = np.zeros((batch, 4))
+
+    def close(self, fq: FuzzyQ, traces: Traces, alpha_now: np.ndarray, r_acc: np.ndarray,
+              q_prev: np.ndarray, closing: np.ndarray, lr: float, warming: bool) -> None:
+        """Delta_V = lr [r + gamma V(s') - V(s)] on the traces of v and of A (the
+        lambda-return's TD sum, Eq 17-19 with V for Q), and -lr A(s, a) once on the
+        closing decision's own rules. In the warm start only v is learned: the expert
+        q(j, expert) then equal v_j (A = 0), and the -1000 of the other actions would
+        make A(s, a) meaningless."""
+        v_now = fq.rule_value(alpha_now)
+        delta = np.where(closing, td_delta(r_acc, self.gamma, v_now, self.v, lr), 0.0)
+        apply_baseline(fq.q, fq.v, self.traces, delta)
+        if not warming:
+            traces.apply(fq.q, delta)
+            apply_latest(fq.q, self.alpha, self.idx,
+                         np.where(closing, -lr * (q_prev - self.v), 0.0))
+
+    def record(self, fq: FuzzyQ, alpha_bar: np.ndarray, idx: np.ndarray,
+               decided: np.ndarray) -> None:
+        """The decisions of this tick become the pending ones of their agents."""
+        self.traces.push(alpha_bar, self.no_index, decided)
+        self.v[:] = np.where(decided, fq.rule_value(alpha_bar), self.v)
+        self.alpha[:] = np.where(decided[..., None], alpha_bar, self.alpha)
+        self.idx[:] = np.where(decided[..., None], idx, self.idx)
+
+
 def _team_view(world_xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
     return world_xy * sign.reshape(-1, *([1] * (world_xy.ndim - 1)))
 
@@ -205,14 +251,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     episodes = EpisodeState(b)
     traces = Traces(b, fq.n_joint, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
                     cfg.trace_kind)
-    advantage = cfg.value_form == "advantage"
-    # advantage form: the rule traces of v (one entry per rule) beside the joint-action
-    # traces of A, and the pending decision's strengths / joint indices for its -A term
-    v_traces = Traces(b, 1, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff, cfg.trace_kind)
-    no_index = np.zeros((b, 4, fq.q.shape[1]), dtype=np.int64)
-    alpha_prev = np.zeros((b, 4, fq.q.shape[1]))
-    idx_prev = np.zeros((b, 4, fq.q.shape[1]), dtype=np.int64)
-    v_prev = np.zeros((b, 4))
+    advantage = AdvantageUpdate(cfg, b) if cfg.value_form == "advantage" else None
     stats = TrialStats(matches=b)
     hold = ExplorationHold(b, cfg.explore_hold)
     actions = np.zeros((b, 5), dtype=np.int64)
@@ -259,19 +298,9 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         d = fq.decide(s, post, temperature, rng, held=hold.forced())
         hold.update(d.actions, d.greedy_actions, decided)
         closing = pending & (decided | final)
-        if advantage:
-            # TrainConfig.value_form 'advantage': Delta_V = lr [r + gamma V(s') - V(s)] on
-            # the traces of v and of A (the lambda-return's TD sum, Eq 17-19 with V for
-            # Q), and -lr A(s, a) once on the closing decision's own rules. In the warm
-            # start only v is learned: the expert q(j, expert) then equal v_j (A = 0), and
-            # the -1000 of the other actions would make A(s, a) meaningless
-            v_now = fq.rule_value(d.alpha_bar)
-            delta = np.where(closing, td_delta(r_acc, cfg.gamma, v_now, v_prev, lr), 0.0)
-            apply_baseline(fq.q, fq.v, v_traces, delta)
-            if not learner.warming:
-                traces.apply(fq.q, delta)
-                apply_latest(fq.q, alpha_prev, idx_prev,
-                             np.where(closing, -lr * (q_prev - v_prev), 0.0))
+        if advantage is not None:
+            advantage.close(fq, traces, d.alpha_bar, r_acc, q_prev, closing, lr,
+                            learner.warming)
         else:
             # Eq 17 with V(s_t+1) of this tick, then Eq 18 on the traces of the past ticks
             delta = np.where(closing, td_delta(r_acc, cfg.gamma, d.value, q_prev, lr), 0.0)
@@ -290,7 +319,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         if final:
             return
         traces.advance()
-        v_traces.advance()
+        if advantage is not None:
+            advantage.traces.advance()
         if decided.any() and learner.learns_pnn:  # no predictor, nothing to track or count
             before = (pnn.correct, pnn.predicted)
             pnn.track(np.argmax(post, axis=-1)[decided] + 1, d.actions[decided])
@@ -306,11 +336,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
             q_now = q_value(d.alpha_bar, fq.q_selected(idx))  # Eq 16
             traces.push(d.alpha_bar, idx, decided)
             q_prev[:] = np.where(decided, q_now, q_prev)
-            if advantage:
-                v_traces.push(d.alpha_bar, no_index, decided)
-                v_prev[:] = np.where(decided, fq.rule_value(d.alpha_bar), v_prev)
-                alpha_prev[:] = np.where(decided[..., None], d.alpha_bar, alpha_prev)
-                idx_prev[:] = np.where(decided[..., None], idx, idx_prev)
+            if advantage is not None:
+                advantage.record(fq, d.alpha_bar, idx, decided)
             x_prev[:] = np.where(decided[..., None], x, x_prev)
             a_prev[:] = np.where(decided, d.actions, a_prev)
             t_prev[:] = np.where(decided, t, t_prev)
