@@ -55,6 +55,16 @@ def _register_export_eval(commands: Any) -> None:
                       help="greedy consequents, no q values (Eq 15, 26)")
     form.add_argument("--vote", action="store_true",
                       help="greedy consequents as a one-hot q-max vote, as the expert rules play")
+    form.add_argument("--safe", action="store_true",
+                      help="the expert rules, changed only where the run's probes show another "
+                           "action better (host_trainer/action_stats.py); played as --vote")
+    ex.add_argument("--confidence", type=float, default=0.95,
+                    help="--safe: family-wise confidence of the changes (default 0.95)")
+    ex.add_argument("--pool", action="append", metavar="RUN", default=[],
+                    help="--safe: add this run's probe statistics (repeatable)")
+    ex.add_argument("--min-units", type=int, default=20,
+                    help="--safe: effective (trial, match, agent) units a probe and the "
+                         "baseline need in a rule to be tested (default 20)")
     ex.add_argument("--c-source", metavar="FILE.c", help="also write the bytes as C (and .h)")
     ex.add_argument("--raw-q", action="store_true",
                     help="q values unscaled (default: scaled to max |q| = 8192, same decisions)")
@@ -88,11 +98,17 @@ def _export(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from engine_c.tables import TableError
-    from host_trainer.export import atomic_write, export_tables, write_c_source
+    from host_trainer.export import atomic_write, export_safe, export_tables, write_c_source
 
+    if not args.safe and (args.pool or args.confidence != 0.95 or args.min_units != 20):
+        print("mirosot export: --confidence, --min-units and --pool need --safe", file=sys.stderr)
+        return 2
     try:
-        data, summary = export_tables(args.run, compact=args.compact,
-                                      scale_q=not args.raw_q, vote=args.vote)
+        if args.safe:
+            data, summary = export_safe(args.run, args.confidence, args.min_units, args.pool)
+        else:
+            data, summary = export_tables(args.run, compact=args.compact,
+                                          scale_q=not args.raw_q, vote=args.vote)
         atomic_write(Path(args.out), data)
         if args.c_source:
             c_path, h_path = write_c_source(data, args.c_source)

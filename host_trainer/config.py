@@ -99,6 +99,16 @@ class TrainConfig:
     this many decision ticks, with the held action's q as the next-state value meanwhile
     (rollout.ExplorationHold): one 50 ms tick of another skill hardly changes play, so
     its TD error is mostly noise. 1 = no hold (the paper's draw every tick); q-max only."""
+    probe_rate: float = 0.0
+    """Per decision tick after the warm start, the chance that an agent not in a hold is
+    probed: it plays an action drawn uniformly from the six, whatever the state, held
+    for explore_hold ticks (host_trainer/action_stats.py: the probes give the unconfounded
+    per-rule comparison that `mirosot export --safe` tests). 0 = no probes; q-max only."""
+    action_stats_gamma: float = 0.99
+    """Discount per decision tick of the team returns that host_trainer/action_stats.py
+    sums per rule and action for `mirosot export --safe` (collected after the warm start,
+    single process only; learning does not use them). 0.99 weighs about the next 5 s at
+    20 decisions a second: the time from a decision to the goal it may set up."""
     pnn_sigma: float = 0.3
     """PNN smoothing coefficient sigma (Eq 4)."""
     pnn_max_per_class: int = 64
@@ -192,6 +202,7 @@ class TrainConfig:
                 top = "" if high is None else f"..{high}"
                 raise ValueError(f"{name} must be in {low}{top}, got {v}")
         floats = {"trial_seconds": (0.0, None, False), "gamma": (0.0, 1.0, True),
+                  "action_stats_gamma": (0.0, 1.0, True), "probe_rate": (0.0, 1.0, True),
                   "trace_lambda": (0.0, 1.0, True), "trace_cutoff": (0.0, 1.0, False),
                   "lr_start": (0.0, 1.0, False), "lr_end": (0.0, 1.0, False),
                   "temperature_start": (0.0, None, False), "temperature_end": (0.0, None, False),
@@ -242,6 +253,9 @@ class TrainConfig:
         if self.explore_hold > 1 and self.selection != "qmax":
             raise ValueError("explore_hold > 1 needs selection = 'qmax' (Eq 26 draws per rule), "
                              f"got selection {self.selection!r}")
+        if self.probe_rate > 0.0 and self.selection != "qmax":
+            raise ValueError("probe_rate > 0 needs selection = 'qmax' (a probe is held as an "
+                             f"exploration hold), got selection {self.selection!r}")
         if self.value_form == "advantage" and self.workers != 1:
             raise ValueError("value_form = 'advantage' needs workers = 1 (parallel workers do "
                              f"not exchange the rule values v), got workers {self.workers}")

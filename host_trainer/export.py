@@ -1,6 +1,6 @@
 """Export a training run to the engine's tables (docs/tables.md, docs/training.md).
 
-`mirosot export runs/NAME --out team.bin [--compact] [--c-source FILE.c]`
+`mirosot export runs/NAME --out team.bin [--compact | --vote | --safe] [--c-source FILE.c]`
 
 From the run's checkpoint (its latest state) the tables carry:
 
@@ -22,6 +22,9 @@ From the run's checkpoint (its latest state) the tables carry:
   joint action (the PNN is not consulted). The learned rule base is then judged by its
   consequents alone, without the q-max sum's mixing of the actions' values across
   neighbouring rules (docs/training.md "Which decisions did learning change").
+  With `--safe` the consequents are the expert rule base's, each changed only where the
+  run's probes show another action better at a family-wise confidence
+  (`--confidence`, default 0.95; host_trainer/action_stats.py), played as `--vote`.
 - **q scale**: the engine only ranks q values (per-rule argmax of the marginal q,
   Eq 12-13, and q-max's argmax of sum_j alpha_bar_j q_j), and every one of these is
   linear in q, so multiplying all q by one c > 0 leaves every decision unchanged.
@@ -52,6 +55,7 @@ from typing import Any
 
 import numpy as np
 
+from host_trainer.action_stats import ActionStats, safe_consequents
 from host_trainer.config import TrainConfig
 from host_trainer.pnn import PNN
 
@@ -68,6 +72,8 @@ class RunState:
     trial: int
     q: np.ndarray  # (4, 729, 6, 6^m)
     pnn: PNN
+    action_stats: ActionStats | None = None
+    """The run's probe statistics (host_trainer/action_stats.py), None if it has none."""
 
     @property
     def shared_q(self) -> np.ndarray:
@@ -106,7 +112,10 @@ def load_run(run_dir: str | Path) -> RunState:
         raise ValueError(f"{d / CHECKPOINT}: q holds NaN or infinite values")
     pnn = PNN.from_config(cfg)
     pnn.load_arrays(arrays)
-    return RunState(d, cfg, int(meta.get("trial", 0)), q, pnn)
+    stats = ActionStats.from_arrays(arrays)
+    if stats is not None and not all(np.isfinite(v).all() for v in stats.arrays().values()):
+        raise ValueError(f"{d / CHECKPOINT}: the action statistics hold NaN or infinite values")
+    return RunState(d, cfg, int(meta.get("trial", 0)), q, pnn, stats)
 
 
 def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
@@ -171,9 +180,11 @@ def q_scale(q: np.ndarray) -> float:
 
 
 def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool = False,
-                      scale_q: bool = True, vote: bool = False) -> tuple[bytes, float]:
+                      scale_q: bool = True, vote: bool = False,
+                      consequents: np.ndarray | None = None) -> tuple[bytes, float]:
     """(table bytes, q scale) of a learning state: the four agents' q (4, 729, 6, 6^m)
-    and the PNN, as the module docstring describes (also the self-play snapshot)."""
+    and the PNN, as the module docstring describes (also the self-play snapshot).
+    `consequents` (vote only) replaces the greedy consequents of q."""
     import engine_c
     from engine_c.make_default import one_hot_votes
     from engine_c.tables import PARAM_INDEX, build_tables, read_tables
@@ -182,7 +193,10 @@ def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool =
         raise ValueError("choose one of compact (Eq 15, 26) and vote (one-hot q-max)")
     base = read_tables(engine_c.default_tables())
     shared = q.mean(axis=0)
-    cons = greedy_consequents(shared, default_consequents())
+    if consequents is not None and not vote:
+        raise ValueError("given consequents are exported as a vote only")
+    cons = (greedy_consequents(shared, default_consequents()) if consequents is None
+            else np.asarray(consequents, dtype=np.int64))
     params = table_params(cfg)
     if vote:  # as the expert rule base: q-max over one-hot q, no teammates, no PNN
         params[PARAM_INDEX["selection_mode"]] = 1.0
@@ -231,6 +245,58 @@ def export_state(run: RunState, compact: bool = False, scale_q: bool = True,
         "selection": cfg.selection, "decision_period": cfg.decision_frames,
     }
     return data, summary, pnn
+
+
+POOL_FIELDS = ("decision_frames", "explore_hold", "action_stats_gamma", "selection",
+               "initial_policy", "rule_prune")
+"""Config fields that must agree for runs' probe statistics to be pooled: they set what a
+probe and its return are, and the rules the strengths refer to."""
+
+
+def _probe_stats(run: RunState) -> ActionStats:
+    if run.action_stats is None:
+        raise ValueError(f"{run.run_dir / CHECKPOINT} holds no action statistics: --safe needs "
+                         "a single-process run (workers = 1) past its warm start")
+    if int(run.action_stats.units[:, :6].sum()) == 0:
+        raise ValueError(f"{run.run_dir}: no probes recorded (probe_rate = "
+                         f"{run.config.probe_rate}); --safe needs probe_rate > 0")
+    return run.action_stats
+
+
+def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 20,
+                pool: list[str | Path] | None = None) -> tuple[bytes, dict[str, Any]]:
+    """(table bytes, summary): the expert consequents, each changed only where the run's
+    probes (with those of the `pool` runs added) show another action better with the
+    given family-wise confidence (action_stats.safe_consequents), played as a one-hot
+    q-max vote like the expert rules. Pooled runs must agree on POOL_FIELDS."""
+    run = load_run(run_dir)
+    stats = _probe_stats(run)
+    for other_dir in pool or []:
+        other = load_run(other_dir)
+        differ = [f for f in POOL_FIELDS
+                  if getattr(other.config, f) != getattr(run.config, f)]
+        if differ:
+            raise ValueError(f"cannot pool {other.run_dir} with {run.run_dir}: their configs "
+                             f"differ in {differ}")
+        stats = stats.pooled(_probe_stats(other))
+    expert = default_consequents()
+    gate = safe_consequents(stats, expert, confidence, min_units)
+    data, _ = tables_from_state(run.config, run.q, run.pnn, vote=True,
+                                consequents=gate.consequents)
+    summary: dict[str, Any] = {
+        "run": str(run.run_dir), "trial": run.trial, "form": "safe",
+        "rules_changed_from_default": int((gate.consequents != expert).sum()),
+        "bytes": len(data), "sha256": hashlib.sha256(data).hexdigest(),
+        "n_joint_teammates": 0, "selection": "qmax", "decision_period": run.config.decision_frames,
+        "safe": {"confidence": confidence, "min_units": min_units, "tested": gate.tested,
+                 "pooled_runs": [str(p) for p in pool or []],
+                 "z": gate.z, "null_t": dict(zip(("count", "mean", "sd"), gate.null_t,
+                                                   strict=True)),
+                 "probes_weight": float(stats.w[:, :6].sum()),
+                 "baseline_weight": float(stats.w[:, 6].sum()),
+                 "changes": gate.changes(expert), "strongest": gate.strongest(expert)},
+    }
+    return data, summary
 
 
 # --- generated C ----------------------------------------------------------------

@@ -420,6 +420,7 @@ class ParallelTrainer(Trainer):
             raise ValueError("value_form = 'advantage' runs in one process only: the "
                              "workers do not exchange the rule values v")
         super().__init__(cfg, out_dir)
+        self.learner.action_stats = None  # kept in the workers' rollouts only: not collected
         self.pool = pool
         self.workers = pool.workers
         self.relabel_pending = False

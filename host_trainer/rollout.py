@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from host_trainer.action_stats import ActionStats, ReturnTraces, credit_columns
 from host_trainer.assign import AssignWeights, active_player, assign_rewards, assignment_factors
 from host_trainer.config import TrainConfig
 from host_trainer.fql import (
@@ -76,6 +77,10 @@ class Learner:
         self.pnn = PNN.from_config(cfg)
         self.warming = cfg.warm_start_trials > 0
         """True until release_warm_start (TrainConfig.warm_start_trials)."""
+        self.action_stats: ActionStats | None = None
+        """Return statistics per rule and action (host_trainer/action_stats.py), summed
+        over the trials after the warm start; None = not collected (the workers of a
+        parallel run, which would not exchange them)."""
         self.rw = RewardWeights(cfg.reward_score, cfg.reward_tau, cfg.reward_possession_ratio,
                                 cfg.reward_possession_change, cfg.reward_right_action)
         self.aw = AssignWeights(cfg.w_role_active, cfg.w_role_helper, cfg.w_action_success,
@@ -170,14 +175,22 @@ class ExplorationHold:
             return None
         return np.where(self.left > 0, self.action, 0)
 
+    def held(self) -> np.ndarray:
+        """(B, 4) True where a hold runs into this tick."""
+        return self.left > 0
+
     def update(self, actions: np.ndarray, greedy_actions: np.ndarray | None,
-               decided: np.ndarray) -> None:
-        """After a tick's decision (actions played, greedy q-max actions, who decided)."""
+               decided: np.ndarray, probed: np.ndarray | None = None) -> None:
+        """After a tick's decision (actions played, greedy q-max actions, who decided);
+        `probed` (B, 4) starts a hold of the played action whatever the greedy one is
+        (TrainConfig.probe_rate)."""
         if self.length <= 1 or greedy_actions is None:
             return
         was_held = self.left > 0
         self.left = np.where(was_held, self.left - 1, 0)
         start = decided & ~was_held & (actions != greedy_actions)
+        if probed is not None:
+            start |= probed & decided & ~was_held
         self.action = np.where(start, actions, self.action)
         self.left = np.where(start, self.length - 1, self.left)
         self.left = np.where(decided, self.left, 0)
@@ -252,6 +265,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     traces = Traces(b, fq.n_joint, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
                     cfg.trace_kind)
     advantage = AdvantageUpdate(cfg, b) if cfg.value_form == "advantage" else None
+    returns = (ReturnTraces(b, cfg.action_stats_gamma)
+               if learner.action_stats is not None and not learner.warming else None)
     stats = TrialStats(matches=b)
     hold = ExplorationHold(b, cfg.explore_hold)
     actions = np.zeros((b, 5), dtype=np.int64)
@@ -284,7 +299,10 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
                  & (ev.last_ours_end[:, None] == np.arange(1, 5)[None, :]))
         delta_k = assignment_factors(last_active, success, holds, learner.aw)
         terms = reward_terms(ev, success, learner.rw)
-        r = assign_rewards(*combine_terms(terms), delta_k)
+        r_team, r_own = combine_terms(terms)
+        r = assign_rewards(r_team, r_own, delta_k)
+        if returns is not None:
+            returns.reward(r_team)
         r_acc[:] += np.where(pending, r, 0.0)
         stats.reward_terms = [total + float(v) for total, v in
                               zip(stats.reward_terms, terms[:, pending].sum(axis=1), strict=True)]
@@ -295,8 +313,16 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         s = engine.batch_features(*seen_ball, frame0.ours,  # type: ignore[attr-defined]
                                   frame0.theirs)  # type: ignore[attr-defined]
         x, post = learner.posteriors(s)
-        d = fq.decide(s, post, temperature, rng, held=hold.forced())
-        hold.update(d.actions, d.greedy_actions, decided)
+        was_held = hold.held()
+        forced = hold.forced()
+        probed = np.zeros((b, 4), dtype=bool)
+        if cfg.probe_rate > 0.0 and not learner.warming:
+            # probes (host_trainer/action_stats.py): a uniform action, whatever the state
+            probed = decided & ~was_held & (rng.random((b, 4)) < cfg.probe_rate)
+            pick = rng.integers(1, 7, size=(b, 4))
+            forced = np.where(probed, pick, 0 if forced is None else forced)
+        d = fq.decide(s, post, temperature, rng, held=forced)
+        hold.update(d.actions, d.greedy_actions, decided, probed)
         closing = pending & (decided | final)
         if advantage is not None:
             advantage.close(fq, traces, d.alpha_bar, r_acc, q_prev, closing, lr,
@@ -321,6 +347,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         traces.advance()
         if advantage is not None:
             advantage.traces.advance()
+        if returns is not None:
+            returns.advance()
         if decided.any() and learner.learns_pnn:  # no predictor, nothing to track or count
             before = (pnn.correct, pnn.predicted)
             pnn.track(np.argmax(post, axis=-1)[decided] + 1, d.actions[decided])
@@ -338,6 +366,9 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
             q_prev[:] = np.where(decided, q_now, q_prev)
             if advantage is not None:
                 advantage.record(fq, d.alpha_bar, idx, decided)
+            if returns is not None:
+                returns.decide(d.alpha_bar, credit_columns(decided, was_held, probed,
+                                                           d.actions))
             x_prev[:] = np.where(decided[..., None], x, x_prev)
             a_prev[:] = np.where(decided, d.actions, a_prev)
             t_prev[:] = np.where(decided, t, t_prev)
@@ -372,6 +403,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     if frame0 is not None:
         last = eyes.observe(world)[0]
         tick(last, balls.update(last.ball, frames), final=True, t=(frames - 1) // k + 1)
+    if returns is not None and learner.action_stats is not None:
+        learner.action_stats.add_trial(returns)
     stats.goals_for = int(world.score[:, 0].sum())
     stats.goals_against = int(world.score[:, 1].sum())
     stats.wins = int((world.score[:, 0] > world.score[:, 1]).sum())

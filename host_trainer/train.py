@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from host_trainer.action_stats import ActionStats
 from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state, save_checkpoint
 from host_trainer.config import TrainConfig
 from host_trainer.curriculum import Curriculum
@@ -107,6 +108,7 @@ class Trainer:
         self.cfg = cfg
         self.out = Path(out_dir)
         self.learner = Learner(cfg)
+        self.learner.action_stats = ActionStats.empty()
         self.engine = engine_c.Engine()
         self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([cfg.seed, 1 << 20])))
         self.curriculum = Curriculum(list(cfg.curriculum), cfg.promote_win_rate,
@@ -142,6 +144,8 @@ class Trainer:
         out = {"q": self.learner.fq.q, **self.learner.pnn.state_arrays()}
         if self.cfg.value_form == "advantage":
             out["v"] = self.learner.fq.v
+        if self.learner.action_stats is not None:
+            out.update(self.learner.action_stats.arrays())
         if self.selfplay_tables is not None:  # the self-play snapshot, as table bytes
             out["selfplay_tables"] = np.frombuffer(self.selfplay_tables, dtype=np.uint8)
         return out
@@ -172,6 +176,8 @@ class Trainer:
                 raise ValueError("checkpoint of an advantage-form run without its rule values v")
             self.learner.fq.v[:] = arrays["v"]
         self.learner.pnn.load_arrays(arrays)
+        if self.learner.action_stats is not None:  # a checkpoint without them starts empty
+            self.learner.action_stats = ActionStats.from_arrays(arrays) or ActionStats.empty()
         self.rng = rng_from_state(meta["rng"])
         self.curriculum.load_state(meta["curriculum"])
         self.trial = int(meta["trial"])

@@ -1,0 +1,258 @@
+"""Probes, their return statistics and the safe export (host_trainer/action_stats.py):
+the traces against returns computed directly, the delta-method error against the plain
+sample error, the gate on planted effects and on pure noise, probes in a short run
+(after the warm start only, resumable), `mirosot export --safe` and its refusals."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from host_trainer.action_stats import (
+    BASELINE,
+    COLUMNS,
+    N_RULES,
+    ActionStats,
+    ReturnTraces,
+    credit_columns,
+    safe_consequents,
+)
+from host_trainer.checkpoint import load_checkpoint
+from host_trainer.config import TrainConfig
+from host_trainer.train import CHECKPOINT, run_training
+
+TINY = dict(seed=5, matches=2, trials=4, trial_seconds=6.0, decision_frames=3,
+            n_joint_teammates=1, selection="qmax", initial_policy="expert",
+            initial_q=-1000.0, initial_expert_q=0.0, warm_start_trials=2,
+            warm_start_margin=1.5, explore_hold=4, probe_rate=0.2, eval_period=2,
+            checkpoint_period=1, sharing_period=2, pnn_relabel_period=2, workers=1)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(0.5, 1.0))
+def test_traces_sum_the_discounted_returns(seed: int, gamma: float) -> None:
+    """S(j, c) = sum_m alpha_bar_j(m) G_m and W = sum_m alpha_bar_j(m) over the credited
+    decisions m, G_m = sum_{k >= m} gamma^(k - m) r_k (r_k the reward reported on tick
+    k + 1, as the rollout reports the interval's reward before the tick's decisions)."""
+    rng = np.random.default_rng(seed)
+    ticks = 12
+    alpha = np.zeros((ticks, 1, 4, N_RULES))
+    for t in range(ticks):
+        for i in range(4):
+            rules = rng.choice(N_RULES, size=3, replace=False)
+            alpha[t, 0, i, rules] = rng.dirichlet(np.ones(3))
+    column = rng.integers(-1, COLUMNS, size=(ticks, 1, 4))
+    rewards = rng.normal(size=(ticks + 1, 1))
+    tr = ReturnTraces(1, gamma)
+    for t in range(ticks + 1):
+        tr.reward(rewards[t])
+        if t == ticks:
+            break
+        tr.advance()
+        tr.decide(alpha[t], column[t])
+    want_s = np.zeros((4, N_RULES, COLUMNS))
+    want_w = np.zeros((4, N_RULES, COLUMNS))
+    for m in range(ticks):
+        g = sum(gamma ** (k - m) * rewards[k + 1, 0] for k in range(m, ticks))
+        for i in range(4):
+            c = column[m, 0, i]
+            if c >= 0:
+                want_s[i, :, c] += alpha[m, 0, i] * g
+                want_w[i, :, c] += alpha[m, 0, i]
+    assert np.allclose(tr.s[0], want_s)
+    assert np.allclose(tr.w[0], want_w)
+
+
+def test_credit_columns() -> None:
+    decided = np.array([[True, True, True, False]])
+    was_held = np.array([[False, True, False, False]])
+    probed = np.array([[False, False, True, False]])
+    actions = np.array([[2, 3, 5, 1]])
+    assert credit_columns(decided, was_held, probed, actions).tolist() == [[BASELINE, -1, 4, -1]]
+
+
+def _stats_from_units(s_units: np.ndarray, w_units: np.ndarray) -> ActionStats:
+    """ActionStats of per-unit sums (n, 729, 7)."""
+    stats = ActionStats.empty()
+
+    class Fake:
+        s = s_units
+        w = w_units
+
+    stats.add_trial(Fake())  # type: ignore[arg-type]
+    return stats
+
+
+def test_delta_method_is_the_sample_error_for_unit_weights() -> None:
+    """With W_u = 1 in every unit, mu is the sample mean and Var(mu) the sample variance / n."""
+    rng = np.random.default_rng(1)
+    n = 50
+    s = rng.normal(3.0, 2.0, size=(n, N_RULES, COLUMNS))
+    mu, var = _stats_from_units(s, np.ones_like(s)).means()
+    assert np.allclose(mu, s.mean(axis=0))
+    assert np.allclose(var, s.var(axis=0, ddof=1) / n)
+
+
+def test_means_undefined_with_fewer_than_two_units() -> None:
+    s = np.zeros((1, N_RULES, COLUMNS))
+    mu, var = _stats_from_units(s, np.ones_like(s)).means()
+    assert np.isnan(mu).all() and np.isnan(var).all()
+
+
+def _gate_case(effect: float, seed: int, units: int = 80) -> tuple[np.ndarray, np.ndarray]:
+    """Units where every probe and the baseline return N(0, 1) per unit weight, except
+    that action 3 (pass) in rule 100 returns `effect` more. (expert, consequents)."""
+    rng = np.random.default_rng(seed)
+    w = rng.uniform(0.2, 1.0, size=(units, N_RULES, COLUMNS))
+    g = rng.normal(size=w.shape)
+    g[:, 100, 2] += effect
+    expert = np.ones(N_RULES, dtype=np.int64)  # shoot everywhere
+    result = safe_consequents(_stats_from_units(g * w, w), expert, 0.95, 20)
+    assert result.tested == (N_RULES * 5 if units >= 20 else 0)
+    return expert, result.consequents
+
+
+def test_gate_finds_a_planted_advantage() -> None:
+    expert, cons = _gate_case(effect=2.0, seed=2)
+    assert cons[100] == 3
+    assert np.array_equal(np.delete(cons, 100), np.delete(expert, 100))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_gate_keeps_the_expert_under_pure_noise(seed: int) -> None:
+    """3,645 comparisons of equal actions: the Bonferroni bound changes no rule."""
+    expert, cons = _gate_case(effect=0.0, seed=seed)
+    assert np.array_equal(cons, expert)
+
+
+def test_gate_ignores_a_worse_or_unsupported_action() -> None:
+    expert, cons = _gate_case(effect=-3.0, seed=3)
+    assert np.array_equal(cons, expert)
+    _, cons = _gate_case(effect=5.0, seed=3, units=10)  # below min_units: not tested
+    assert np.array_equal(cons, expert)
+
+
+def test_gate_refusals() -> None:
+    stats = ActionStats.empty()
+    expert = np.ones(N_RULES, dtype=np.int64)
+    with pytest.raises(ValueError, match="confidence"):
+        safe_consequents(stats, expert, confidence=1.0)
+    with pytest.raises(ValueError, match="min_units"):
+        safe_consequents(stats, expert, min_units=1)
+    with pytest.raises(ValueError, match="expert consequents"):
+        safe_consequents(stats, np.zeros(N_RULES, dtype=np.int64))
+    with pytest.raises(ValueError, match="action statistics"):
+        ActionStats.from_arrays({f"action_stats_{k}": np.zeros((3, 3)) for k in
+                                 ("units", "s", "w", "ss", "ww", "sw")})
+    assert ActionStats.from_arrays({}) is None
+
+
+def test_probes_after_the_warm_start_only(tmp_path: Path) -> None:
+    """No statistics in the warm start; after it probes of every action are credited,
+    and the baseline far more often."""
+    cfg = TrainConfig(**{**TINY, "trials": 2})
+    run_training(cfg, tmp_path / "warm", progress=False)
+    arrays, _ = load_checkpoint(tmp_path / "warm" / CHECKPOINT)
+    assert arrays["action_stats_w"].sum() == 0.0
+    run_training(TrainConfig(**TINY), tmp_path / "run", progress=False)
+    stats = ActionStats.from_arrays(load_checkpoint(tmp_path / "run" / CHECKPOINT)[0])
+    assert stats is not None
+    probes = stats.w[:, :BASELINE].sum(axis=0)
+    assert (probes > 0).all()
+    assert stats.w[:, BASELINE].sum() > probes.sum()
+
+
+def test_probes_resume_bit_identical(tmp_path: Path) -> None:
+    cfg = TrainConfig(**TINY)
+    run_training(cfg, tmp_path / "straight", progress=False)
+    run_training(cfg, tmp_path / "split", progress=False, stop_after=3)
+    run_training(cfg, tmp_path / "split", progress=False, resume=True)
+    a, _ = load_checkpoint(tmp_path / "straight" / CHECKPOINT)
+    b, _ = load_checkpoint(tmp_path / "split" / CHECKPOINT)
+    assert a.keys() == b.keys() and "action_stats_s" in a
+    for k in a:
+        assert np.array_equal(a[k], b[k]), k
+
+
+def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--safe writes one-hot q-max tables whose consequents are the expert's except the
+    reported changes; the engine loads them. A run without probes is refused."""
+    import engine_c
+    from engine_c.tables import read_tables
+    from host_trainer.export import default_consequents
+    from mirosot.cli import main
+
+    run_training(TrainConfig(**TINY), tmp_path / "run", progress=False)
+    out = tmp_path / "safe.bin"
+    assert main(["export", str(tmp_path / "run"), "--safe", "--out", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["form"] == "safe" and summary["n_joint_teammates"] == 0
+    tables = read_tables(out.read_bytes())
+    expert = default_consequents()
+    changed = {c["rule"]: c["to"] for c in summary["safe"]["changes"]}
+    assert summary["rules_changed_from_default"] == len(changed)
+    want = expert.copy()
+    for rule, to in changed.items():
+        want[rule] = to
+    assert np.array_equal(tables.consequents, want)
+    engine_c.Engine(out.read_bytes())
+    run_training(TrainConfig(**{**TINY, "probe_rate": 0.0}), tmp_path / "plain",
+                 progress=False)
+    assert main(["export", str(tmp_path / "plain"), "--safe", "--out", str(out)]) == 2
+    assert "no probes" in capsys.readouterr().err
+    assert main(["export", str(tmp_path / "run"), "--safe", "--confidence", "1.5",
+                 "--out", str(out)]) == 2
+    assert "confidence" in capsys.readouterr().err
+    assert main(["export", str(tmp_path / "run"), "--pool", str(tmp_path / "run"),
+                 "--out", str(out)]) == 2
+    assert "need --safe" in capsys.readouterr().err
+
+
+def test_export_safe_pools_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--pool adds another run's units (the tested count can only grow); runs whose probes
+    mean something else (another hold length) are refused."""
+    from mirosot.cli import main
+
+    run_training(TrainConfig(**TINY), tmp_path / "a", progress=False)
+    run_training(TrainConfig(**{**TINY, "seed": 6}), tmp_path / "b", progress=False)
+    run_training(TrainConfig(**{**TINY, "explore_hold": 6}), tmp_path / "c", progress=False)
+    out = str(tmp_path / "t.bin")
+    summaries = []
+    for extra in ([], ["--pool", str(tmp_path / "b")]):
+        assert main(["export", str(tmp_path / "a"), "--safe", "--min-units", "2", *extra,
+                     "--out", out]) == 0
+        summaries.append(json.loads(capsys.readouterr().out)["safe"])
+    assert summaries[1]["probes_weight"] > summaries[0]["probes_weight"]
+    assert summaries[1]["pooled_runs"] == [str(tmp_path / "b")]
+    assert main(["export", str(tmp_path / "a"), "--safe", "--pool", str(tmp_path / "c"),
+                 "--out", out]) == 2
+    assert "explore_hold" in capsys.readouterr().err
+
+
+def test_effective_units_and_null_check() -> None:
+    """Two units of weight 1 and one of weight 0.01 are worth about 2 units; the expert
+    probes' t values are reported as the null check."""
+    w = np.zeros((3, N_RULES, COLUMNS))
+    w[0], w[1], w[2] = 1.0, 1.0, 0.01
+    stats = _stats_from_units(w * 2.0, w)
+    assert np.allclose(stats.effective_units(), 2.01**2 / 2.0001)
+    rng = np.random.default_rng(4)
+    wu = rng.uniform(0.2, 1.0, size=(60, N_RULES, COLUMNS))
+    result = safe_consequents(_stats_from_units(rng.normal(size=wu.shape) * wu, wu),
+                              np.ones(N_RULES, dtype=np.int64), 0.95, 20)
+    count, mean, sd = result.null_t
+    assert count == N_RULES and abs(mean) < 0.15 and 0.85 < sd < 1.15
+
+
+def test_probe_config_refusals() -> None:
+    with pytest.raises(ValueError, match="probe_rate"):
+        TrainConfig(probe_rate=1.5)
+    with pytest.raises(ValueError, match="probe_rate > 0 needs selection"):
+        TrainConfig(probe_rate=0.1, selection="eq26")
+    with pytest.raises(ValueError, match="action_stats_gamma"):
+        TrainConfig(action_stats_gamma=-0.1)
