@@ -103,11 +103,12 @@ class TrainConfig:
     """Per decision tick after the warm start, the chance that an agent not in a hold is
     probed: it plays an action drawn uniformly from the six, whatever the state, held
     for explore_hold ticks (host_trainer/action_stats.py: the probes give the unconfounded
-    per-rule comparison that `mirosot export --safe` tests). 0 = no probes; q-max only."""
+    per-rule comparison that `mirosot export --safe` tests, and the run then collects its
+    return statistics). 0 = no probes; q-max and a single process (workers = 1) only."""
     action_stats_gamma: float = 0.99
     """Discount per decision tick of the team returns that host_trainer/action_stats.py
-    sums per rule and action for `mirosot export --safe` (collected after the warm start,
-    single process only; learning does not use them). 0.99 weighs about the next 5 s at
+    sums per rule and action for `mirosot export --safe` (collected after the warm start
+    when probe_rate > 0; learning does not use them). 0.99 weighs about the next 5 s at
     20 decisions a second: the time from a decision to the goal it may set up."""
     pnn_sigma: float = 0.3
     """PNN smoothing coefficient sigma (Eq 4)."""
@@ -256,6 +257,9 @@ class TrainConfig:
         if self.probe_rate > 0.0 and self.selection != "qmax":
             raise ValueError("probe_rate > 0 needs selection = 'qmax' (a probe is held as an "
                              f"exploration hold), got selection {self.selection!r}")
+        if self.probe_rate > 0.0 and self.workers != 1:
+            raise ValueError("probe_rate > 0 needs workers = 1 (parallel workers do not "
+                             f"exchange the probe statistics), got workers {self.workers}")
         if self.value_form == "advantage" and self.workers != 1:
             raise ValueError("value_form = 'advantage' needs workers = 1 (parallel workers do "
                              f"not exchange the rule values v), got workers {self.workers}")

@@ -256,7 +256,7 @@ probe and its return are, and the rules the strengths refer to."""
 def _probe_stats(run: RunState) -> ActionStats:
     if run.action_stats is None:
         raise ValueError(f"{run.run_dir / CHECKPOINT} holds no action statistics: --safe needs "
-                         "a single-process run (workers = 1) past its warm start")
+                         "a run with probes (probe_rate > 0) past its warm start")
     if int(run.action_stats.units[:, :6].sum()) == 0:
         raise ValueError(f"{run.run_dir}: no probes recorded (probe_rate = "
                          f"{run.config.probe_rate}); --safe needs probe_rate > 0")

@@ -415,12 +415,12 @@ class ParallelTrainer(Trainer):
     trials played by a WorkerPool, the master learner holding the merged tables."""
 
     def __init__(self, cfg: TrainConfig, out_dir: str | Path, pool: WorkerPool) -> None:
-        if cfg.value_form != "q":
+        if cfg.value_form != "q" or cfg.probe_rate > 0.0:
             pool.close()
-            raise ValueError("value_form = 'advantage' runs in one process only: the "
-                             "workers do not exchange the rule values v")
+            raise ValueError("value_form = 'advantage' and probe_rate > 0 run in one process "
+                             "only: the workers do not exchange the rule values v or the "
+                             "probe statistics")
         super().__init__(cfg, out_dir)
-        self.learner.action_stats = None  # kept in the workers' rollouts only: not collected
         self.pool = pool
         self.workers = pool.workers
         self.relabel_pending = False

@@ -79,8 +79,8 @@ class Learner:
         """True until release_warm_start (TrainConfig.warm_start_trials)."""
         self.action_stats: ActionStats | None = None
         """Return statistics per rule and action (host_trainer/action_stats.py), summed
-        over the trials after the warm start; None = not collected (the workers of a
-        parallel run, which would not exchange them)."""
+        over the trials after the warm start; None = not collected (set by the Trainer
+        of a run with probes)."""
         self.rw = RewardWeights(cfg.reward_score, cfg.reward_tau, cfg.reward_possession_ratio,
                                 cfg.reward_possession_change, cfg.reward_right_action)
         self.aw = AssignWeights(cfg.w_role_active, cfg.w_role_helper, cfg.w_action_success,

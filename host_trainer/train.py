@@ -108,7 +108,8 @@ class Trainer:
         self.cfg = cfg
         self.out = Path(out_dir)
         self.learner = Learner(cfg)
-        self.learner.action_stats = ActionStats.empty()
+        if cfg.probe_rate > 0.0:
+            self.learner.action_stats = ActionStats.empty()
         self.engine = engine_c.Engine()
         self.rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([cfg.seed, 1 << 20])))
         self.curriculum = Curriculum(list(cfg.curriculum), cfg.promote_win_rate,

@@ -204,7 +204,8 @@ def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     run_training(TrainConfig(**{**TINY, "probe_rate": 0.0}), tmp_path / "plain",
                  progress=False)
     assert main(["export", str(tmp_path / "plain"), "--safe", "--out", str(out)]) == 2
-    assert "no probes" in capsys.readouterr().err
+    assert "probe_rate > 0" in capsys.readouterr().err
+    assert "action_stats_s" not in load_checkpoint(tmp_path / "plain" / CHECKPOINT)[0]
     assert main(["export", str(tmp_path / "run"), "--safe", "--confidence", "1.5",
                  "--out", str(out)]) == 2
     assert "confidence" in capsys.readouterr().err
@@ -256,3 +257,18 @@ def test_probe_config_refusals() -> None:
         TrainConfig(probe_rate=0.1, selection="eq26")
     with pytest.raises(ValueError, match="action_stats_gamma"):
         TrainConfig(action_stats_gamma=-0.1)
+    with pytest.raises(ValueError, match="probe_rate > 0 needs workers = 1"):
+        TrainConfig(probe_rate=0.1, selection="qmax", workers=2)
+
+    class Pool:
+        closed = False
+        workers = 1
+
+        def close(self) -> None:
+            Pool.closed = True
+
+    from host_trainer.parallel import ParallelTrainer
+
+    with pytest.raises(ValueError, match="one process"):
+        ParallelTrainer(TrainConfig(**TINY), Path("unused"), Pool())  # type: ignore[arg-type]
+    assert Pool.closed
