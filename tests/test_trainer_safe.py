@@ -272,3 +272,17 @@ def test_probe_config_refusals() -> None:
     with pytest.raises(ValueError, match="one process"):
         ParallelTrainer(TrainConfig(**TINY), Path("unused"), Pool())  # type: ignore[arg-type]
     assert Pool.closed
+
+
+def test_committed_probe_config_is_frozen_and_probes() -> None:
+    """host_trainer/configs/probe.toml loads, probes, and cannot move the expert decisions:
+    without a warm start the expert actions hold q = 0 and the others -1000; a bound on the
+    drift of any entry over the whole run (every decision of every match updating it by
+    lr x 2000, |TD error| <= 1000 plus the trace sum <= 1 / (1 - gamma lambda) <= 2) stays
+    far below that gap. The recorded run g1 drifted by 4e-4 at most."""
+    root = Path(__file__).resolve().parents[1]
+    cfg = TrainConfig.from_toml(root / "host_trainer" / "configs" / "probe.toml")
+    assert cfg.probe_rate > 0.0 and cfg.workers == 1 and cfg.initial_policy == "expert"
+    assert cfg.warm_start_trials == 0 and cfg.initial_q - cfg.initial_expert_q == -1000.0
+    updates = cfg.trials * cfg.matches * cfg.frames_per_trial / cfg.decision_frames
+    assert max(cfg.lr_start, cfg.lr_end) * updates * 2000.0 < 10.0
