@@ -181,11 +181,12 @@ def test_exploration_hold_in_a_trial() -> None:
         original = ExplorationHold.update
 
         def spy(self: ExplorationHold, actions: np.ndarray, greedy: np.ndarray | None,
-                decided: np.ndarray) -> None:
+                decided: np.ndarray, probed: np.ndarray | None = None) -> None:
             assert greedy is not None
+            assert probed is None or not probed.any()  # probe_rate 0: no probes
             seen.append((actions.copy(), greedy.copy(), decided.copy(), self.left.copy(),
                          self.action.copy()))
-            original(self, actions, greedy, decided)
+            original(self, actions, greedy, decided, probed)
 
         ExplorationHold.update = spy  # type: ignore[method-assign]
         try:

@@ -286,3 +286,19 @@ def test_committed_probe_config_is_frozen_and_probes() -> None:
     assert cfg.warm_start_trials == 0 and cfg.initial_q - cfg.initial_expert_q == -1000.0
     updates = cfg.trials * cfg.matches * cfg.frames_per_trial / cfg.decision_frames
     assert max(cfg.lr_start, cfg.lr_end) * updates * 2000.0 < 10.0
+
+
+def test_a_probe_holds_even_the_greedy_action() -> None:
+    """A probe starts a hold of its action although it equals the greedy one (a plain
+    exploratory draw of the greedy action does not); held ticks are not probed again."""
+    from host_trainer.rollout import ExplorationHold
+
+    hold = ExplorationHold(1, 4)
+    decided = np.ones((1, 4), dtype=bool)
+    greedy = np.array([[2, 2, 2, 2]])
+    hold.update(np.array([[2, 2, 5, 2]]), greedy, decided,
+                probed=np.array([[True, False, False, False]]))
+    assert hold.held().tolist() == [[True, False, True, False]]
+    assert hold.forced().tolist() == [[2, 0, 5, 0]]
+    hold.update(greedy, greedy, decided, probed=np.array([[True, True, False, False]]))
+    assert hold.left.tolist() == [[2, 3, 2, 0]]  # agent 0 still in its first hold
