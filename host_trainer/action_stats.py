@@ -62,8 +62,8 @@ from statistics import NormalDist
 
 import numpy as np
 
-N_RULES = 729
-N_ACTIONS = 6
+from host_trainer.fql import N_ACTIONS, N_RULES
+
 BASELINE = N_ACTIONS
 """Column of the policy's own decisions; columns 0..5 are the probes of actions 1..6."""
 COLUMNS = N_ACTIONS + 1

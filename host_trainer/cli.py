@@ -58,11 +58,11 @@ def _register_export_eval(commands: Any) -> None:
     form.add_argument("--safe", action="store_true",
                       help="the expert rules, changed only where the run's probes show another "
                            "action better (host_trainer/action_stats.py); played as --vote")
-    ex.add_argument("--confidence", type=float, default=0.95,
+    ex.add_argument("--confidence", type=float,
                     help="--safe: family-wise confidence of the changes (default 0.95)")
-    ex.add_argument("--pool", action="append", metavar="RUN", default=[],
+    ex.add_argument("--pool", action="append", metavar="RUN",
                     help="--safe: add this run's probe statistics (repeatable)")
-    ex.add_argument("--min-units", type=int, default=20,
+    ex.add_argument("--min-units", type=int,
                     help="--safe: effective (trial, match, agent) units a probe and the "
                          "baseline need in a rule to be tested (default 20)")
     ex.add_argument("--c-source", metavar="FILE.c", help="also write the bytes as C (and .h)")
@@ -100,12 +100,16 @@ def _export(args: argparse.Namespace) -> int:
     from engine_c.tables import TableError
     from host_trainer.export import atomic_write, export_safe, export_tables, write_c_source
 
-    if not args.safe and (args.pool or args.confidence != 0.95 or args.min_units != 20):
+    # given only: export_safe's defaults are the documented ones
+    safe_options = {k: v for k, v in (("confidence", args.confidence),
+                                      ("min_units", args.min_units), ("pool", args.pool))
+                    if v is not None}
+    if safe_options and not args.safe:
         print("mirosot export: --confidence, --min-units and --pool need --safe", file=sys.stderr)
         return 2
     try:
         if args.safe:
-            data, summary = export_safe(args.run, args.confidence, args.min_units, args.pool)
+            data, summary = export_safe(args.run, **safe_options)
         else:
             data, summary = export_tables(args.run, compact=args.compact,
                                           scale_q=not args.raw_q, vote=args.vote)

@@ -55,7 +55,7 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.action_stats import ActionStats, safe_consequents
+from host_trainer.action_stats import BASELINE, ActionStats, safe_consequents
 from host_trainer.config import TrainConfig
 from host_trainer.pnn import PNN
 
@@ -257,7 +257,7 @@ def _probe_stats(run: RunState) -> ActionStats:
     if run.action_stats is None:
         raise ValueError(f"{run.run_dir / CHECKPOINT} holds no action statistics: --safe needs "
                          "a run with probes (probe_rate > 0) past its warm start")
-    if int(run.action_stats.units[:, :6].sum()) == 0:
+    if int(run.action_stats.units[:, :BASELINE].sum()) == 0:
         raise ValueError(f"{run.run_dir}: no probes recorded (probe_rate = "
                          f"{run.config.probe_rate}); --safe needs probe_rate > 0")
     return run.action_stats
@@ -292,8 +292,8 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
                  "pooled_runs": [str(p) for p in pool or []],
                  "z": gate.z, "null_t": dict(zip(("count", "mean", "sd"), gate.null_t,
                                                    strict=True)),
-                 "probes_weight": float(stats.w[:, :6].sum()),
-                 "baseline_weight": float(stats.w[:, 6].sum()),
+                 "probes_weight": float(stats.w[:, :BASELINE].sum()),
+                 "baseline_weight": float(stats.w[:, BASELINE].sum()),
                  "changes": gate.changes(expert), "strongest": gate.strongest(expert)},
     }
     return data, summary

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from trainer_helpers import assert_parallel_refused, assert_resume_bit_identical
 
 from host_trainer.checkpoint import load_checkpoint
 from host_trainer.config import TrainConfig
@@ -102,15 +103,7 @@ def test_warm_start_learns_only_v(tmp_path: Path) -> None:
 
 def test_resume_is_bit_identical(tmp_path: Path) -> None:
     """Stopped inside the warm start and resumed: the same q, v and PNN as a straight run."""
-    cfg = TrainConfig(**TINY)
-    run_training(cfg, tmp_path / "straight", progress=False)
-    run_training(cfg, tmp_path / "split", progress=False, stop_after=1)
-    run_training(cfg, tmp_path / "split", progress=False, resume=True)
-    a, _ = load_checkpoint(tmp_path / "straight" / CHECKPOINT)
-    b, _ = load_checkpoint(tmp_path / "split" / CHECKPOINT)
-    assert a.keys() == b.keys() and "v" in a
-    for k in a:
-        assert np.array_equal(a[k], b[k]), k
+    assert_resume_bit_identical(TrainConfig(**TINY), tmp_path, 1, "v")
 
 
 def test_checkpoint_without_v_refused(tmp_path: Path) -> None:
@@ -135,15 +128,4 @@ def test_refusals() -> None:
     with pytest.raises(ValueError, match="workers = 1"):
         TrainConfig(value_form="advantage", workers=0)
 
-    class Pool:
-        closed = False
-        workers = 1
-
-        def close(self) -> None:
-            Pool.closed = True
-
-    from host_trainer.parallel import ParallelTrainer
-
-    with pytest.raises(ValueError, match="one process only"):
-        ParallelTrainer(TrainConfig(**TINY), Path("unused"), Pool())  # type: ignore[arg-type]
-    assert Pool.closed
+    assert_parallel_refused(TrainConfig(**TINY), "one process only")

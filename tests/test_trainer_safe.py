@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from trainer_helpers import assert_parallel_refused, assert_resume_bit_identical
 
 from host_trainer.action_stats import (
     BASELINE,
@@ -168,15 +169,7 @@ def test_probes_after_the_warm_start_only(tmp_path: Path) -> None:
 
 
 def test_probes_resume_bit_identical(tmp_path: Path) -> None:
-    cfg = TrainConfig(**TINY)
-    run_training(cfg, tmp_path / "straight", progress=False)
-    run_training(cfg, tmp_path / "split", progress=False, stop_after=3)
-    run_training(cfg, tmp_path / "split", progress=False, resume=True)
-    a, _ = load_checkpoint(tmp_path / "straight" / CHECKPOINT)
-    b, _ = load_checkpoint(tmp_path / "split" / CHECKPOINT)
-    assert a.keys() == b.keys() and "action_stats_s" in a
-    for k in a:
-        assert np.array_equal(a[k], b[k]), k
+    assert_resume_bit_identical(TrainConfig(**TINY), tmp_path, 3, "action_stats_s")
 
 
 def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -260,18 +253,7 @@ def test_probe_config_refusals() -> None:
     with pytest.raises(ValueError, match="probe_rate > 0 needs workers = 1"):
         TrainConfig(probe_rate=0.1, selection="qmax", workers=2)
 
-    class Pool:
-        closed = False
-        workers = 1
-
-        def close(self) -> None:
-            Pool.closed = True
-
-    from host_trainer.parallel import ParallelTrainer
-
-    with pytest.raises(ValueError, match="one process"):
-        ParallelTrainer(TrainConfig(**TINY), Path("unused"), Pool())  # type: ignore[arg-type]
-    assert Pool.closed
+    assert_parallel_refused(TrainConfig(**TINY), "one process")
 
 
 def test_committed_probe_config_is_frozen_and_probes() -> None:
