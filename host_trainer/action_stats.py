@@ -50,6 +50,17 @@ units the normal approximation of the ratio's error is too narrow: on session 7'
 the null comparisons' t values spread with sd 1.15-1.2 when every unit counted as one,
 1.0 at 20 effective units).
 
+Opponents (`--balance`, `--guard`; session 8). Session 7's pooled gate weighed the
+opponents as the probe runs happened to play them, and its strongest candidates helped
+against tier4 and hurt against tier3. So the statistics of runs that each played one
+opponent can be combined two more ways. Balanced: runs are grouped by the opponents they
+played (TrainConfig.curriculum), and the advantage is the mean of the groups' advantages,
+each opponent weighted equally as the evaluation's mean goal difference weighs them
+(its variance the sum of theirs over k^2: the groups' units are distinct). Guarded: a
+change that passes must also not be shown harmful against any guard group - in each, its
+action must be tested and advantage + z1 SE >= 0, z1 the uncorrected one-sided quantile
+at `confidence` (a guard only blocks, so it is not corrected for multiplicity).
+
 A built-in null check (`SafeResult.null_t`): a probe of the expert's own action in its
 rule is close to what the policy does anyway, so its t values should spread as N(0, 1);
 a much wider spread says the errors are too narrow for the gate to be trusted.
@@ -174,6 +185,47 @@ class ActionStats:
 
 
 @dataclass
+class Comparison:
+    """Each probe's advantage over the baseline in each rule, (729, 6) each."""
+
+    advantage: np.ndarray
+    """mu(j, probe of a) - mu(j, BASELINE); nan where not tested."""
+    stderr: np.ndarray
+    tested: np.ndarray
+    """Both columns have at least `min_units` effective units (bool)."""
+
+    @classmethod
+    def of(cls, stats: ActionStats, min_units: int) -> Comparison:
+        if min_units < 2:
+            raise ValueError(f"min_units must be >= 2, got {min_units}")
+        mu, var = stats.means()
+        advantage = mu[:, :N_ACTIONS] - mu[:, BASELINE:]
+        stderr = np.sqrt(var[:, :N_ACTIONS] + var[:, BASELINE:])
+        supported = stats.effective_units() >= min_units
+        tested = supported[:, :N_ACTIONS] & supported[:, BASELINE:] & np.isfinite(advantage)
+        return cls(np.where(tested, advantage, np.nan), np.where(tested, stderr, np.nan),
+                   tested)
+
+    @classmethod
+    def balanced(cls, groups: list[Comparison]) -> Comparison:
+        """Equal weight per opponent group: the mean of the groups' advantages; their
+        units are distinct, so the variances add (module docstring, "Opponents")."""
+        if not groups:
+            raise ValueError("a balanced comparison needs at least one group")
+        k = float(len(groups))
+        tested = np.logical_and.reduce([g.tested for g in groups])
+        advantage = sum(np.nan_to_num(g.advantage) for g in groups) / k
+        stderr = np.sqrt(sum(np.nan_to_num(g.stderr) ** 2 for g in groups)) / k
+        return cls(np.where(tested, advantage, np.nan), np.where(tested, stderr, np.nan),
+                   tested)
+
+    def t(self) -> np.ndarray:
+        """(729, 6) advantage / stderr; nan where not tested."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return self.advantage / self.stderr
+
+
+@dataclass
 class SafeResult:
     consequents: np.ndarray
     """(729,) actions 1..6: the expert's, or the action that passed the gate."""
@@ -184,6 +236,9 @@ class SafeResult:
     z: float
     null_t: tuple[int, float, float]
     """(count, mean, sd) of the t values of the expert actions' own probes."""
+    guarded: list[tuple[int, int]]
+    """(rule, action 1..6) pairs that passed the gate but a guard showed harmful or could
+    not test; the rule kept its expert consequent or the next action that passed."""
 
     def _entry(self, j: int, a: int, expert: np.ndarray) -> dict[str, float | int]:
         adv, se = float(self.advantage[j, a]), float(self.stderr[j, a])
@@ -209,10 +264,13 @@ class SafeResult:
         return out
 
 
-def safe_consequents(stats: ActionStats, expert: np.ndarray, confidence: float = 0.95,
-                     min_units: int = 20) -> SafeResult:
+def safe_consequents(stats: ActionStats | Comparison, expert: np.ndarray,
+                     confidence: float = 0.95, min_units: int = 20,
+                     guards: list[Comparison] | None = None) -> SafeResult:
     """The gate of the module docstring: expert consequents (729,) 1..6, changed only
-    where another action's advantage is above 0 with the given family-wise confidence."""
+    where another action's advantage is above 0 with the given family-wise confidence
+    and no guard shows it harmful. `stats` is one group's statistics (tested at
+    `min_units`) or an already formed Comparison (Comparison.balanced)."""
     if not 0.5 <= confidence < 1.0:
         raise ValueError(f"confidence must be in [0.5, 1), got {confidence}")
     if min_units < 2:
@@ -220,11 +278,8 @@ def safe_consequents(stats: ActionStats, expert: np.ndarray, confidence: float =
     expert = np.asarray(expert, dtype=np.int64)
     if expert.shape != (N_RULES,) or expert.min() < 1 or expert.max() > N_ACTIONS:
         raise ValueError(f"expert consequents must be {N_RULES} actions 1..6")
-    mu, var = stats.means()
-    advantage = mu[:, :N_ACTIONS] - mu[:, BASELINE:]
-    stderr = np.sqrt(var[:, :N_ACTIONS] + var[:, BASELINE:])
-    supported = stats.effective_units() >= min_units
-    tested = supported[:, :N_ACTIONS] & supported[:, BASELINE:] & np.isfinite(advantage)
+    comp = stats if isinstance(stats, Comparison) else Comparison.of(stats, min_units)
+    advantage, stderr, tested = comp.advantage, comp.stderr, comp.tested
     rules = np.arange(N_RULES)
     e = expert - 1
     others = tested.copy()
@@ -232,14 +287,23 @@ def safe_consequents(stats: ActionStats, expert: np.ndarray, confidence: float =
     n_tested = int(others.sum())
     z = NormalDist().inv_cdf(1.0 - (1.0 - confidence) / max(n_tested, 1))
     lower = np.where(others, advantage - z * stderr, -np.inf)
-    best = np.argmax(lower, axis=1)
+    # guards: uncorrected one-sided bound, untested counts as not shown safe
+    z_guard = NormalDist().inv_cdf(confidence)
+    harmless = np.ones_like(others)
+    for guard in guards or []:
+        harmless &= guard.tested & (np.nan_to_num(guard.advantage + z_guard * guard.stderr,
+                                                  nan=-1.0) >= 0.0)
     # the expert's own probe bound, where it was tested; else 0 (the baseline itself)
     expert_lower = np.where(tested[rules, e], advantage[rules, e] - z * stderr[rules, e], 0.0)
+    gate_ok = (lower > 0.0) & (lower > expert_lower[:, None])
+    guarded = [(int(j), int(a) + 1) for j, a in zip(*np.nonzero(gate_ok & ~harmless),
+                                                    strict=True)]
+    lower = np.where(harmless, lower, -np.inf)
+    best = np.argmax(lower, axis=1)
     passed = (lower[rules, best] > 0.0) & (lower[rules, best] > expert_lower)
     consequents = np.where(passed, best + 1, expert).astype(np.int64)
     own = tested[rules, e]
     t_own = advantage[rules, e][own] / stderr[rules, e][own]
     null = (int(t_own.size), float(t_own.mean()) if t_own.size else float("nan"),
             float(t_own.std()) if t_own.size else float("nan"))
-    return SafeResult(consequents, np.where(tested, advantage, np.nan),
-                      np.where(tested, stderr, np.nan), n_tested, float(z), null)
+    return SafeResult(consequents, advantage, stderr, n_tested, float(z), null, guarded)

@@ -62,6 +62,11 @@ def _register_export_eval(commands: Any) -> None:
                     help="--safe: family-wise confidence of the changes (default 0.95)")
     ex.add_argument("--pool", action="append", metavar="RUN",
                     help="--safe: add this run's probe statistics (repeatable)")
+    ex.add_argument("--balance", action="store_true", default=None,
+                    help="--safe: weigh the opponents equally (runs grouped by the opponents "
+                         "they played), instead of pooling every unit")
+    ex.add_argument("--guard", action="append", metavar="RUN",
+                    help="--safe: block a change this run's probes show harmful (repeatable)")
     ex.add_argument("--min-units", type=int,
                     help="--safe: effective (trial, match, agent) units a probe and the "
                          "baseline need in a rule to be tested (default 20)")
@@ -102,10 +107,12 @@ def _export(args: argparse.Namespace) -> int:
 
     # given only: export_safe's defaults are the documented ones
     safe_options = {k: v for k, v in (("confidence", args.confidence),
-                                      ("min_units", args.min_units), ("pool", args.pool))
+                                      ("min_units", args.min_units), ("pool", args.pool),
+                                      ("balance", args.balance), ("guard", args.guard))
                     if v is not None}
     if safe_options and not args.safe:
-        print("mirosot export: --confidence, --min-units and --pool need --safe", file=sys.stderr)
+        print("mirosot export: --confidence, --min-units, --pool, --balance and "
+              "--guard need --safe", file=sys.stderr)
         return 2
     try:
         if args.safe:

@@ -25,6 +25,8 @@ From the run's checkpoint (its latest state) the tables carry:
   With `--safe` the consequents are the expert rule base's, each changed only where the
   run's probes show another action better at a family-wise confidence
   (`--confidence`, default 0.95; host_trainer/action_stats.py), played as `--vote`.
+  `--balance` weighs the opponents equally (runs grouped by the opponents they played)
+  and `--guard RUN` blocks a change that RUN's probes show harmful.
 - **q scale**: the engine only ranks q values (per-rule argmax of the marginal q,
   Eq 12-13, and q-max's argmax of sum_j alpha_bar_j q_j), and every one of these is
   linear in q, so multiplying all q by one c > 0 leaves every decision unchanged.
@@ -55,7 +57,7 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.action_stats import BASELINE, ActionStats, safe_consequents
+from host_trainer.action_stats import BASELINE, ActionStats, Comparison, safe_consequents
 from host_trainer.config import TrainConfig
 from host_trainer.pnn import PNN
 
@@ -263,24 +265,74 @@ def _probe_stats(run: RunState) -> ActionStats:
     return run.action_stats
 
 
+def _opponent_groups(runs: list[RunState]) -> dict[str, tuple[ActionStats, list[str]]]:
+    """The runs' statistics pooled per set of opponents played (their curricula):
+    {"tier3+tier4": (stats, run dirs)}, in the order first met."""
+    groups: dict[str, tuple[ActionStats, list[str]]] = {}
+    for run in runs:
+        label = "+".join(run.config.curriculum)
+        stats = _probe_stats(run)
+        if label in groups:
+            pooled, dirs = groups[label]
+            groups[label] = (pooled.pooled(stats), [*dirs, str(run.run_dir)])
+        else:
+            groups[label] = (stats, [str(run.run_dir)])
+    return groups
+
+
+def _group_t(comparisons: dict[str, Comparison],
+             entry: dict[str, Any]) -> dict[str, float | None]:
+    """A change's t value in each group (nan where the group could not test it)."""
+    out: dict[str, float | None] = {}
+    for label, c in comparisons.items():
+        t = float(c.t()[entry["rule"], entry["to"] - 1])
+        out[label] = t if np.isfinite(t) else None  # JSON has no nan
+    return out
+
+
 def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 20,
-                pool: list[str | Path] | None = None) -> tuple[bytes, dict[str, Any]]:
+                pool: list[str | Path] | None = None, balance: bool = False,
+                guard: list[str | Path] | None = None) -> tuple[bytes, dict[str, Any]]:
     """(table bytes, summary): the expert consequents, each changed only where the run's
     probes (with those of the `pool` runs added) show another action better with the
     given family-wise confidence (action_stats.safe_consequents), played as a one-hot
-    q-max vote like the expert rules. Pooled runs must agree on POOL_FIELDS."""
+    q-max vote like the expert rules. Pooled runs must agree on POOL_FIELDS.
+
+    balance: the runs are grouped by the opponents they played and each group weighs
+    the same (Comparison.balanced); else all their units are pooled. guard: runs whose
+    probes (grouped the same way) must not show a change harmful."""
     run = load_run(run_dir)
-    stats = _probe_stats(run)
-    for other_dir in pool or []:
+    runs = [run]
+    others = [*(pool or []), *(guard or [])]
+    dirs = [Path(d).resolve() for d in [run_dir, *others]]
+    if len(set(dirs)) != len(dirs):
+        raise ValueError("a run is given twice (as RUN, --pool or --guard): its units "
+                         "would count twice")
+    for other_dir in others:
         other = load_run(other_dir)
         differ = [f for f in POOL_FIELDS
                   if getattr(other.config, f) != getattr(run.config, f)]
         if differ:
             raise ValueError(f"cannot pool {other.run_dir} with {run.run_dir}: their configs "
                              f"differ in {differ}")
-        stats = stats.pooled(_probe_stats(other))
+        runs.append(other)
+    gated, guards = runs[:1 + len(pool or [])], runs[1 + len(pool or []):]
+    groups = _opponent_groups(gated)
+    stats = next(iter(groups.values()))[0]
+    for group_stats, _ in list(groups.values())[1:]:
+        stats = stats.pooled(group_stats)
+    group_cmp = {label: Comparison.of(s, min_units) for label, (s, _) in groups.items()}
+    guard_groups = _opponent_groups(guards)
+    guard_cmp = {label: Comparison.of(s, min_units) for label, (s, _) in guard_groups.items()}
+    shared = set(group_cmp) & set(guard_cmp)
+    if shared:
+        raise ValueError(f"--guard runs played the same opponents as gated runs ({sorted(shared)}):"
+                         " pool them instead")
+    gate_input: ActionStats | Comparison = (Comparison.balanced(list(group_cmp.values()))
+                                            if balance else stats)
     expert = default_consequents()
-    gate = safe_consequents(stats, expert, confidence, min_units)
+    gate = safe_consequents(gate_input, expert, confidence, min_units,
+                            guards=list(guard_cmp.values()))
     data, _ = tables_from_state(run.config, run.q, run.pnn, vote=True,
                                 consequents=gate.consequents)
     summary: dict[str, Any] = {
@@ -294,8 +346,17 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
                                                    strict=True)),
                  "probes_weight": float(stats.w[:, :BASELINE].sum()),
                  "baseline_weight": float(stats.w[:, BASELINE].sum()),
+                 "balance": balance,
+                 "groups": {label: {"runs": dirs, "probes_weight": float(s.w[:, :BASELINE].sum())}
+                            for label, (s, dirs) in groups.items()},
+                 "guards": {label: {"runs": dirs, "probes_weight": float(s.w[:, :BASELINE].sum())}
+                            for label, (s, dirs) in guard_groups.items()},
+                 "guarded": [{"rule": j, "to": a} for j, a in gate.guarded],
                  "changes": gate.changes(expert), "strongest": gate.strongest(expert)},
     }
+    every = {**group_cmp, **guard_cmp}
+    for entry in [*summary["safe"]["changes"], *summary["safe"]["strongest"]]:
+        entry["t_by_group"] = _group_t(every, entry)
     return data, summary
 
 

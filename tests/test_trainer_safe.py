@@ -1,7 +1,9 @@
 """Probes, their return statistics and the safe export (host_trainer/action_stats.py):
 the traces against returns computed directly, the delta-method error against the plain
-sample error, the gate on planted effects and on pure noise, probes in a short run
-(after the warm start only, resumable), `mirosot export --safe` and its refusals."""
+sample error, the gate on planted effects and on pure noise, the balanced and guarded
+gates (an effect that reverses between opponents, a guard that shows harm or cannot
+test), probes in a short run (after the warm start only, resumable), `mirosot export
+--safe` and its refusals."""
 
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ from host_trainer.action_stats import (
     COLUMNS,
     N_RULES,
     ActionStats,
+    Comparison,
     ReturnTraces,
     credit_columns,
     safe_consequents,
@@ -105,15 +108,21 @@ def test_means_undefined_with_fewer_than_two_units() -> None:
     assert np.isnan(mu).all() and np.isnan(var).all()
 
 
-def _gate_case(effect: float, seed: int, units: int = 80) -> tuple[np.ndarray, np.ndarray]:
+def _planted(effect: float, seed: int, units: int = 80) -> ActionStats:
     """Units where every probe and the baseline return N(0, 1) per unit weight, except
-    that action 3 (pass) in rule 100 returns `effect` more. (expert, consequents)."""
+    that action 3 (pass) in rule 100 returns `effect` more."""
     rng = np.random.default_rng(seed)
     w = rng.uniform(0.2, 1.0, size=(units, N_RULES, COLUMNS))
     g = rng.normal(size=w.shape)
     g[:, 100, 2] += effect
+    return _stats_from_units(g * w, w)
+
+
+def _gate_case(effect: float, seed: int, units: int = 80) -> tuple[np.ndarray, np.ndarray]:
+    """The gate on _planted statistics, the expert shooting everywhere: (expert,
+    consequents)."""
     expert = np.ones(N_RULES, dtype=np.int64)  # shoot everywhere
-    result = safe_consequents(_stats_from_units(g * w, w), expert, 0.95, 20)
+    result = safe_consequents(_planted(effect, seed, units), expert, 0.95, 20)
     assert result.tested == (N_RULES * 5 if units >= 20 else 0)
     return expert, result.consequents
 
@@ -136,6 +145,47 @@ def test_gate_ignores_a_worse_or_unsupported_action() -> None:
     assert np.array_equal(cons, expert)
     _, cons = _gate_case(effect=5.0, seed=3, units=10)  # below min_units: not tested
     assert np.array_equal(cons, expert)
+
+
+def test_balanced_comparison_by_hand() -> None:
+    """Two groups: the mean of their advantages, sqrt(se1^2 + se2^2) / 2, tested only
+    where both tested."""
+    shape = (N_RULES, 6)
+    a = Comparison(np.full(shape, 3.0), np.full(shape, 0.6), np.ones(shape, dtype=bool))
+    tested = np.ones(shape, dtype=bool)
+    tested[7, 2] = False
+    b = Comparison(np.where(tested, -1.0, np.nan), np.where(tested, 0.8, np.nan), tested)
+    both = Comparison.balanced([a, b])
+    assert np.allclose(both.advantage[0], 1.0) and np.allclose(both.stderr[0], 0.5)
+    assert not both.tested[7, 2] and np.isnan(both.advantage[7, 2])
+    assert np.allclose(Comparison.balanced([a]).advantage, a.advantage)
+    with pytest.raises(ValueError, match="at least one group"):
+        Comparison.balanced([])
+
+
+def test_balanced_gate_rejects_an_effect_that_reverses_between_opponents() -> None:
+    """Pass is much better in rule 100 against one opponent and as much worse against
+    another: pooled with the first alone it passes, balanced over both it does not."""
+    expert = np.ones(N_RULES, dtype=np.int64)
+    good, bad = _planted(2.0, seed=2), _planted(-2.0, seed=7)
+    assert safe_consequents(good, expert).consequents[100] == 3
+    groups = [Comparison.of(good, 20), Comparison.of(bad, 20)]
+    result = safe_consequents(Comparison.balanced(groups), expert)
+    assert np.array_equal(result.consequents, expert)
+    # the same effect against both opponents passes the balanced gate
+    twice = [Comparison.of(good, 20), Comparison.of(_planted(2.0, seed=8), 20)]
+    assert safe_consequents(Comparison.balanced(twice), expert).consequents[100] == 3
+
+
+def test_guard_blocks_a_change_it_shows_harmful_or_cannot_test() -> None:
+    expert = np.ones(N_RULES, dtype=np.int64)
+    good = _planted(2.0, seed=2)
+    for guard, blocked in ((_planted(-2.0, seed=7), True),     # harmful there
+                           (_planted(2.0, seed=9, units=10), True),  # too few units
+                           (_planted(0.5, seed=9), False)):    # harmless there
+        result = safe_consequents(good, expert, guards=[Comparison.of(guard, 20)])
+        assert bool(result.consequents[100] == 1) == blocked
+        assert ((100, 3) in result.guarded) == blocked
 
 
 def test_gate_refusals() -> None:
@@ -284,3 +334,34 @@ def test_a_probe_holds_even_the_greedy_action() -> None:
     assert hold.forced().tolist() == [[2, 0, 5, 0]]
     hold.update(greedy, greedy, decided, probed=np.array([[True, True, False, False]]))
     assert hold.left.tolist() == [[2, 3, 2, 0]]  # agent 0 still in its first hold
+
+
+def test_export_safe_balance_and_guard(tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """--balance groups the runs by the opponents they played; --guard adds guard groups
+    and every change or candidate reports its t value per group. Refused: a run given
+    twice, a guard that played the gated runs' opponents, either option without --safe."""
+    from mirosot.cli import main
+
+    for name, tier, seed in (("a", "tier1", 5), ("b", "tier2", 6), ("c", "tier1", 7)):
+        run_training(TrainConfig(**{**TINY, "seed": seed, "curriculum": [tier]}),
+                     tmp_path / name, progress=False)
+    a, b, c = (str(tmp_path / n) for n in "abc")
+    out = str(tmp_path / "t.bin")
+    base = ["export", a, "--safe", "--min-units", "2", "--out", out]
+    assert main([*base, "--pool", b, "--pool", c, "--balance"]) == 0
+    safe = json.loads(capsys.readouterr().out)["safe"]
+    assert safe["balance"] is True and safe["guards"] == {}
+    assert {k: v["runs"] for k, v in safe["groups"].items()} == {"tier1": [a, c], "tier2": [b]}
+    assert main([*base, "--guard", b]) == 0
+    safe = json.loads(capsys.readouterr().out)["safe"]
+    assert list(safe["guards"]) == ["tier2"] and safe["balance"] is False
+    assert safe["strongest"], "a 4-trial run has candidates at 2 effective units"
+    for entry in safe["changes"] + safe["strongest"]:
+        assert set(entry["t_by_group"]) == {"tier1", "tier2"}
+    for extra, message in ((["--pool", a], "given twice"),
+                           (["--guard", c], "pool them instead")):
+        assert main([*base, *extra]) == 2
+        assert message in capsys.readouterr().err
+    assert main(["export", a, "--balance", "--out", out]) == 2
+    assert "need --safe" in capsys.readouterr().err
