@@ -61,6 +61,20 @@ change that passes must also not be shown harmful against any guard group - in e
 action must be tested and advantage + z1 SE >= 0, z1 the uncorrected one-sided quantile
 at `confidence` (a guard only blocks, so it is not corrected for multiplicity).
 
+Screen, then confirm (`--confirm RUN`; session 8). Bonferroni over ~3,000 pairs needs
+t > 4.1, and what tops such a list is partly luck: session 7's strongest candidates,
+t 3.0-4.4, had t values of -0.3 to 3.9 on session 8's independent runs (winner's curse).
+With confirmation runs, the gated runs only screen: per rule the non-expert action with
+the largest t, and of these the `candidates` rules with the largest t > 0. The gate then
+tests only those pairs, on the confirmation runs' statistics, Bonferroni-corrected over
+the screened pairs the confirmation runs could test (z = 2.58 for 10 at 95 %). The two
+data sets are independent, so the family-wise confidence holds.
+
+Fixed thresholds (`--t-min T`, `--guard-t G`; session 8), for studies: the gate's bound
+is t > T instead of the Bonferroni z, and a guard asks t >= -G instead of -z1. With
+them the export makes no family-wise claim; its tables must be judged in matches
+(benchmarks/learned_team.md, session 8: `--t-min 3 --guard-t 0`).
+
 A built-in null check (`SafeResult.null_t`): a probe of the expert's own action in its
 rule is close to what the policy does anyway, so its t values should spread as N(0, 1);
 a much wider spread says the errors are too narrow for the gate to be trusted.
@@ -68,7 +82,7 @@ a much wider spread says the errors are too narrow for the gate to be trusted.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from statistics import NormalDist
 
 import numpy as np
@@ -239,6 +253,8 @@ class SafeResult:
     guarded: list[tuple[int, int]]
     """(rule, action 1..6) pairs that passed the gate but a guard showed harmful or could
     not test; the rule kept its expert consequent or the next action that passed."""
+    screened: list[tuple[int, int, float]] = field(default_factory=list)
+    """With confirmation data: the (rule, action 1..6, screening t) pairs tested."""
 
     def _entry(self, j: int, a: int, expert: np.ndarray) -> dict[str, float | int]:
         adv, se = float(self.advantage[j, a]), float(self.stderr[j, a])
@@ -264,13 +280,30 @@ class SafeResult:
         return out
 
 
+def screen(comp: Comparison, expert: np.ndarray, candidates: int) -> list[tuple[int, int, float]]:
+    """(rule, action 1..6, t): per rule the tested non-expert action with the largest t,
+    and of those the `candidates` with the largest t > 0 (module docstring, "Screen")."""
+    t = comp.t().copy()
+    t[np.arange(N_RULES), expert - 1] = np.nan
+    t = np.where(np.isfinite(t), t, -np.inf)
+    best = np.argmax(t, axis=1)
+    best_t = t[np.arange(N_RULES), best]
+    order = np.argsort(-best_t, kind="stable")[:candidates]
+    return [(int(j), int(best[j]) + 1, float(best_t[j])) for j in order if best_t[j] > 0.0]
+
+
 def safe_consequents(stats: ActionStats | Comparison, expert: np.ndarray,
                      confidence: float = 0.95, min_units: int = 20,
-                     guards: list[Comparison] | None = None) -> SafeResult:
+                     guards: list[Comparison] | None = None,
+                     confirm: Comparison | None = None, candidates: int = 10,
+                     t_min: float | None = None, guard_t: float | None = None) -> SafeResult:
     """The gate of the module docstring: expert consequents (729,) 1..6, changed only
     where another action's advantage is above 0 with the given family-wise confidence
     and no guard shows it harmful. `stats` is one group's statistics (tested at
-    `min_units`) or an already formed Comparison (Comparison.balanced)."""
+    `min_units`) or an already formed Comparison (Comparison.balanced). With `confirm`,
+    `stats` only screens `candidates` pairs and the gate tests them on `confirm`.
+    t_min / guard_t replace the gate's z and the guards' z1 (module docstring, "Fixed
+    thresholds")."""
     if not 0.5 <= confidence < 1.0:
         raise ValueError(f"confidence must be in [0.5, 1), got {confidence}")
     if min_units < 2:
@@ -278,17 +311,32 @@ def safe_consequents(stats: ActionStats | Comparison, expert: np.ndarray,
     expert = np.asarray(expert, dtype=np.int64)
     if expert.shape != (N_RULES,) or expert.min() < 1 or expert.max() > N_ACTIONS:
         raise ValueError(f"expert consequents must be {N_RULES} actions 1..6")
+    if candidates < 1:
+        raise ValueError(f"candidates must be >= 1, got {candidates}")
+    for name, value in (("t_min", t_min), ("guard_t", guard_t)):
+        if value is not None and not (np.isfinite(value) and value >= 0.0):
+            raise ValueError(f"{name} must be a finite number >= 0, got {value}")
     comp = stats if isinstance(stats, Comparison) else Comparison.of(stats, min_units)
+    screened: list[tuple[int, int, float]] = []
+    if confirm is not None:
+        screened = screen(comp, expert, candidates)
+        comp = confirm
     advantage, stderr, tested = comp.advantage, comp.stderr, comp.tested
     rules = np.arange(N_RULES)
     e = expert - 1
     others = tested.copy()
     others[rules, e] = False
+    if confirm is not None:  # the family is the screened pairs only
+        family = np.zeros_like(others)
+        for j, a, _ in screened:
+            family[j, a - 1] = True
+        others &= family
     n_tested = int(others.sum())
-    z = NormalDist().inv_cdf(1.0 - (1.0 - confidence) / max(n_tested, 1))
+    z = (NormalDist().inv_cdf(1.0 - (1.0 - confidence) / max(n_tested, 1))
+         if t_min is None else float(t_min))
     lower = np.where(others, advantage - z * stderr, -np.inf)
     # guards: uncorrected one-sided bound, untested counts as not shown safe
-    z_guard = NormalDist().inv_cdf(confidence)
+    z_guard = NormalDist().inv_cdf(confidence) if guard_t is None else float(guard_t)
     harmless = np.ones_like(others)
     for guard in guards or []:
         harmless &= guard.tested & (np.nan_to_num(guard.advantage + z_guard * guard.stderr,
@@ -306,4 +354,5 @@ def safe_consequents(stats: ActionStats | Comparison, expert: np.ndarray,
     t_own = advantage[rules, e][own] / stderr[rules, e][own]
     null = (int(t_own.size), float(t_own.mean()) if t_own.size else float("nan"),
             float(t_own.std()) if t_own.size else float("nan"))
-    return SafeResult(consequents, advantage, stderr, n_tested, float(z), null, guarded)
+    return SafeResult(consequents, advantage, stderr, n_tested, float(z), null, guarded,
+                      screened)

@@ -67,6 +67,17 @@ def _register_export_eval(commands: Any) -> None:
                          "they played), instead of pooling every unit")
     ex.add_argument("--guard", action="append", metavar="RUN",
                     help="--safe: block a change this run's probes show harmful (repeatable)")
+    ex.add_argument("--confirm", action="append", metavar="RUN",
+                    help="--safe: the other runs only screen candidates; this run's probes "
+                         "test them (repeatable; independent runs)")
+    ex.add_argument("--candidates", type=int,
+                    help="--confirm: rules screened (default 10)")
+    ex.add_argument("--t-min", type=float,
+                    help="--safe, for studies: change where t > T instead of the "
+                         "family-wise bound (no confidence claim)")
+    ex.add_argument("--guard-t", type=float,
+                    help="--guard, for studies: block where a guard's t < -G "
+                         "(default: the one-sided quantile at --confidence)")
     ex.add_argument("--min-units", type=int,
                     help="--safe: effective (trial, match, agent) units a probe and the "
                          "baseline need in a rule to be tested (default 20)")
@@ -108,11 +119,19 @@ def _export(args: argparse.Namespace) -> int:
     # given only: export_safe's defaults are the documented ones
     safe_options = {k: v for k, v in (("confidence", args.confidence),
                                       ("min_units", args.min_units), ("pool", args.pool),
-                                      ("balance", args.balance), ("guard", args.guard))
+                                      ("balance", args.balance), ("guard", args.guard),
+                                      ("confirm", args.confirm), ("candidates", args.candidates),
+                                      ("t_min", args.t_min), ("guard_t", args.guard_t))
                     if v is not None}
+    if args.candidates is not None and not args.confirm:
+        print("mirosot export: --candidates needs --confirm", file=sys.stderr)
+        return 2
+    if args.guard_t is not None and not args.guard:
+        print("mirosot export: --guard-t needs --guard", file=sys.stderr)
+        return 2
     if safe_options and not args.safe:
-        print("mirosot export: --confidence, --min-units, --pool, --balance and "
-              "--guard need --safe", file=sys.stderr)
+        print("mirosot export: --confidence, --min-units, --pool, --balance, --guard, "
+              "--confirm, --candidates, --t-min and --guard-t need --safe", file=sys.stderr)
         return 2
     try:
         if args.safe:

@@ -280,19 +280,24 @@ def _opponent_groups(runs: list[RunState]) -> dict[str, tuple[ActionStats, list[
     return groups
 
 
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None  # JSON has no nan
+
+
 def _group_t(comparisons: dict[str, Comparison],
              entry: dict[str, Any]) -> dict[str, float | None]:
     """A change's t value in each group (nan where the group could not test it)."""
     out: dict[str, float | None] = {}
     for label, c in comparisons.items():
-        t = float(c.t()[entry["rule"], entry["to"] - 1])
-        out[label] = t if np.isfinite(t) else None  # JSON has no nan
+        out[label] = _finite(c.t()[entry["rule"], entry["to"] - 1])
     return out
 
 
 def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 20,
                 pool: list[str | Path] | None = None, balance: bool = False,
-                guard: list[str | Path] | None = None) -> tuple[bytes, dict[str, Any]]:
+                guard: list[str | Path] | None = None, confirm: list[str | Path] | None = None,
+                candidates: int = 10, t_min: float | None = None,
+                guard_t: float | None = None) -> tuple[bytes, dict[str, Any]]:
     """(table bytes, summary): the expert consequents, each changed only where the run's
     probes (with those of the `pool` runs added) show another action better with the
     given family-wise confidence (action_stats.safe_consequents), played as a one-hot
@@ -300,10 +305,12 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
 
     balance: the runs are grouped by the opponents they played and each group weighs
     the same (Comparison.balanced); else all their units are pooled. guard: runs whose
-    probes (grouped the same way) must not show a change harmful."""
+    probes (grouped the same way) must not show a change harmful. confirm: runs (grouped
+    and combined the same way) that test the `candidates` pairs the others screened.
+    t_min, guard_t: fixed thresholds instead of the confidence (no family-wise claim)."""
     run = load_run(run_dir)
     runs = [run]
-    others = [*(pool or []), *(guard or [])]
+    others = [*(pool or []), *(guard or []), *(confirm or [])]
     dirs = [Path(d).resolve() for d in [run_dir, *others]]
     if len(set(dirs)) != len(dirs):
         raise ValueError("a run is given twice (as RUN, --pool or --guard): its units "
@@ -316,7 +323,9 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
             raise ValueError(f"cannot pool {other.run_dir} with {run.run_dir}: their configs "
                              f"differ in {differ}")
         runs.append(other)
-    gated, guards = runs[:1 + len(pool or [])], runs[1 + len(pool or []):]
+    n_gated, n_guard = 1 + len(pool or []), len(guard or [])
+    gated, guards = runs[:n_gated], runs[n_gated:n_gated + n_guard]
+    confirming = runs[n_gated + n_guard:]
     groups = _opponent_groups(gated)
     stats = next(iter(groups.values()))[0]
     for group_stats, _ in list(groups.values())[1:]:
@@ -330,9 +339,23 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
                          " pool them instead")
     gate_input: ActionStats | Comparison = (Comparison.balanced(list(group_cmp.values()))
                                             if balance else stats)
+    confirm_groups = _opponent_groups(confirming)
+    confirm_cmp = {label: Comparison.of(s, min_units)
+                   for label, (s, _) in confirm_groups.items()}
+    confirm_input: Comparison | None = None
+    if confirm_groups:
+        if balance:
+            confirm_input = Comparison.balanced(list(confirm_cmp.values()))
+        else:
+            pooled = [s for s, _ in confirm_groups.values()]
+            confirm_stats = pooled[0]
+            for s in pooled[1:]:
+                confirm_stats = confirm_stats.pooled(s)
+            confirm_input = Comparison.of(confirm_stats, min_units)
     expert = default_consequents()
     gate = safe_consequents(gate_input, expert, confidence, min_units,
-                            guards=list(guard_cmp.values()))
+                            guards=list(guard_cmp.values()), confirm=confirm_input,
+                            candidates=candidates, t_min=t_min, guard_t=guard_t)
     data, _ = tables_from_state(run.config, run.q, run.pnn, vote=True,
                                 consequents=gate.consequents)
     summary: dict[str, Any] = {
@@ -346,15 +369,22 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
                                                    strict=True)),
                  "probes_weight": float(stats.w[:, :BASELINE].sum()),
                  "baseline_weight": float(stats.w[:, BASELINE].sum()),
-                 "balance": balance,
+                 "balance": balance, "t_min": t_min, "guard_t": guard_t,
                  "groups": {label: {"runs": dirs, "probes_weight": float(s.w[:, :BASELINE].sum())}
                             for label, (s, dirs) in groups.items()},
                  "guards": {label: {"runs": dirs, "probes_weight": float(s.w[:, :BASELINE].sum())}
                             for label, (s, dirs) in guard_groups.items()},
                  "guarded": [{"rule": j, "to": a} for j, a in gate.guarded],
+                 "confirm": {"runs": [str(r.run_dir) for r in confirming],
+                             "candidates": candidates,
+                             "screened": [{"rule": j, "to": a, "screen_t": t,
+                                           "confirm_t": _finite(gate.advantage[j, a - 1]
+                                                                / gate.stderr[j, a - 1])}
+                                          for j, a, t in gate.screened]},
                  "changes": gate.changes(expert), "strongest": gate.strongest(expert)},
     }
-    every = {**group_cmp, **guard_cmp}
+    every = {**group_cmp, **guard_cmp,
+             **{f"confirm:{label}": c for label, c in confirm_cmp.items()}}
     for entry in [*summary["safe"]["changes"], *summary["safe"]["strongest"]]:
         entry["t_by_group"] = _group_t(every, entry)
     return data, summary

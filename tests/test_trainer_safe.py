@@ -25,6 +25,7 @@ from host_trainer.action_stats import (
     ReturnTraces,
     credit_columns,
     safe_consequents,
+    screen,
 )
 from host_trainer.checkpoint import load_checkpoint
 from host_trainer.config import TrainConfig
@@ -186,6 +187,50 @@ def test_guard_blocks_a_change_it_shows_harmful_or_cannot_test() -> None:
         result = safe_consequents(good, expert, guards=[Comparison.of(guard, 20)])
         assert bool(result.consequents[100] == 1) == blocked
         assert ((100, 3) in result.guarded) == blocked
+
+
+def test_screen_then_confirm() -> None:
+    """Screening picks per rule the best non-expert action, the largest t first; the
+    confirmation runs test only those, with z corrected over them: a true effect too
+    small for the 3,645-pair Bonferroni bound passes, a screening fluke does not."""
+    expert = np.ones(N_RULES, dtype=np.int64)
+    small = _planted(0.3, seed=4, units=300)  # t 3.6: below z = 4.2 over 3,645 pairs
+    assert safe_consequents(small, expert).consequents[100] == 1
+    screened = screen(Comparison.of(small, 20), expert, 10)
+    assert len(screened) == 10 and (100, 3) in [(j, a) for j, a, _ in screened]
+    assert [t for _, _, t in screened] == sorted((t for _, _, t in screened), reverse=True)
+    assert all(a != 1 for _, a, _ in screened) and len({j for j, _, _ in screened}) == 10
+    confirmed = safe_consequents(small, expert, confirm=Comparison.of(
+        _planted(0.3, seed=11, units=300), 20))
+    assert confirmed.consequents[100] == 3 and confirmed.tested == 10
+    assert np.count_nonzero(confirmed.consequents != expert) == 1
+    assert abs(confirmed.z - 2.576) < 0.01
+    fluke = safe_consequents(small, expert, confirm=Comparison.of(
+        _planted(0.0, seed=11, units=300), 20))
+    assert np.array_equal(fluke.consequents, expert)
+    with pytest.raises(ValueError, match="candidates"):
+        safe_consequents(small, expert, candidates=0)
+
+
+def test_fixed_thresholds() -> None:
+    """--t-min replaces the Bonferroni z (a t 3.6 effect passes at 3, not at the
+    default), --guard-t the guards' z1 (a guard with t about -1 blocks at 0, not at 2)."""
+    expert = np.ones(N_RULES, dtype=np.int64)
+    small = _planted(0.3, seed=4, units=300)
+    assert safe_consequents(small, expert).consequents[100] == 1
+    loose = safe_consequents(small, expert, t_min=3.0)
+    assert loose.consequents[100] == 3 and loose.z == 3.0
+    guard = Comparison.of(_planted(-0.1, seed=6, units=300), 20)
+    assert -2.0 < guard.t()[100, 2] < 0.0
+    assert safe_consequents(small, expert, guards=[guard], t_min=3.0,
+                            guard_t=0.0).consequents[100] == 1
+    assert safe_consequents(small, expert, guards=[guard], t_min=3.0,
+                            guard_t=2.0).consequents[100] == 3
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="t_min"):
+            safe_consequents(small, expert, t_min=bad)
+        with pytest.raises(ValueError, match="guard_t"):
+            safe_consequents(small, expert, guard_t=bad)
 
 
 def test_gate_refusals() -> None:
@@ -365,3 +410,13 @@ def test_export_safe_balance_and_guard(tmp_path: Path,
         assert message in capsys.readouterr().err
     assert main(["export", a, "--balance", "--out", out]) == 2
     assert "need --safe" in capsys.readouterr().err
+    assert main([*base, "--confirm", b, "--candidates", "3"]) == 0
+    confirm = json.loads(capsys.readouterr().out)["safe"]["confirm"]
+    assert confirm["runs"] == [b] and 0 < len(confirm["screened"]) <= 3
+    assert main([*base, "--candidates", "3"]) == 2
+    assert "needs --confirm" in capsys.readouterr().err
+    assert main([*base, "--guard-t", "0"]) == 2
+    assert "needs --guard" in capsys.readouterr().err
+    assert main([*base, "--guard", b, "--t-min", "1", "--guard-t", "0"]) == 0
+    safe = json.loads(capsys.readouterr().out)["safe"]
+    assert safe["z"] == 1.0 and safe["t_min"] == 1.0 and safe["guard_t"] == 0.0
