@@ -268,9 +268,7 @@ class SafeResult:
     def strongest(self, expert: np.ndarray, count: int = 10) -> list[dict[str, float | int]]:
         """The `count` tested non-expert actions with the largest advantage / stderr."""
         with np.errstate(invalid="ignore", divide="ignore"):
-            t = self.advantage / self.stderr
-        t[np.arange(N_RULES), expert - 1] = np.nan
-        t = np.where(np.isfinite(t), t, -np.inf)
+            t = _non_expert_t(self.advantage / self.stderr, expert)
         out = []
         for flat in np.argsort(-t, axis=None, kind="stable")[:count]:
             j, a = divmod(int(flat), N_ACTIONS)
@@ -280,12 +278,17 @@ class SafeResult:
         return out
 
 
+def _non_expert_t(t: np.ndarray, expert: np.ndarray) -> np.ndarray:
+    """(729, 6) t values with the expert's own action and untested pairs at -inf."""
+    t = t.copy()
+    t[np.arange(N_RULES), expert - 1] = np.nan
+    return np.where(np.isfinite(t), t, -np.inf)
+
+
 def screen(comp: Comparison, expert: np.ndarray, candidates: int) -> list[tuple[int, int, float]]:
     """(rule, action 1..6, t): per rule the tested non-expert action with the largest t,
     and of those the `candidates` with the largest t > 0 (module docstring, "Screen")."""
-    t = comp.t().copy()
-    t[np.arange(N_RULES), expert - 1] = np.nan
-    t = np.where(np.isfinite(t), t, -np.inf)
+    t = _non_expert_t(comp.t(), expert)
     best = np.argmax(t, axis=1)
     best_t = t[np.arange(N_RULES), best]
     order = np.argsort(-best_t, kind="stable")[:candidates]

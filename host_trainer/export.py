@@ -25,8 +25,9 @@ From the run's checkpoint (its latest state) the tables carry:
   With `--safe` the consequents are the expert rule base's, each changed only where the
   run's probes show another action better at a family-wise confidence
   (`--confidence`, default 0.95; host_trainer/action_stats.py), played as `--vote`.
-  `--balance` weighs the opponents equally (runs grouped by the opponents they played)
-  and `--guard RUN` blocks a change that RUN's probes show harmful.
+  `--balance` weighs the opponents equally (runs grouped by the opponents they played),
+  `--guard RUN` blocks a change that RUN's probes show harmful, and `--confirm RUN`
+  tests on RUN's probes only the changes the others screened.
 - **q scale**: the engine only ranks q values (per-rule argmax of the marginal q,
   Eq 12-13, and q-max's argmax of sum_j alpha_bar_j q_j), and every one of these is
   linear in q, so multiplying all q by one c > 0 leaves every decision unchanged.
@@ -280,17 +281,30 @@ def _opponent_groups(runs: list[RunState]) -> dict[str, tuple[ActionStats, list[
     return groups
 
 
+def _pool_all(groups: dict[str, tuple[ActionStats, list[str]]]) -> ActionStats:
+    """Every group's units together (the groups are not empty)."""
+    parts = [s for s, _ in groups.values()]
+    stats = parts[0]
+    for other in parts[1:]:
+        stats = stats.pooled(other)
+    return stats
+
+
+def _combined(groups: dict[str, tuple[ActionStats, list[str]]], balance: bool,
+              min_units: int) -> Comparison:
+    """The groups' comparison: each group weighing the same (balance), or pooled."""
+    if balance:
+        return Comparison.balanced([Comparison.of(s, min_units) for s, _ in groups.values()])
+    return Comparison.of(_pool_all(groups), min_units)
+
+
+def _group_summary(groups: dict[str, tuple[ActionStats, list[str]]]) -> dict[str, Any]:
+    return {label: {"runs": dirs, "probes_weight": float(s.w[:, :BASELINE].sum())}
+            for label, (s, dirs) in groups.items()}
+
+
 def _finite(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None  # JSON has no nan
-
-
-def _group_t(comparisons: dict[str, Comparison],
-             entry: dict[str, Any]) -> dict[str, float | None]:
-    """A change's t value in each group (nan where the group could not test it)."""
-    out: dict[str, float | None] = {}
-    for label, c in comparisons.items():
-        out[label] = _finite(c.t()[entry["rule"], entry["to"] - 1])
-    return out
 
 
 def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 20,
@@ -313,8 +327,8 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
     others = [*(pool or []), *(guard or []), *(confirm or [])]
     dirs = [Path(d).resolve() for d in [run_dir, *others]]
     if len(set(dirs)) != len(dirs):
-        raise ValueError("a run is given twice (as RUN, --pool or --guard): its units "
-                         "would count twice")
+        raise ValueError("a run is given twice (as RUN, --pool, --guard or --confirm): its "
+                         "units would count twice")
     for other_dir in others:
         other = load_run(other_dir)
         differ = [f for f in POOL_FIELDS
@@ -327,34 +341,23 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
     gated, guards = runs[:n_gated], runs[n_gated:n_gated + n_guard]
     confirming = runs[n_gated + n_guard:]
     groups = _opponent_groups(gated)
-    stats = next(iter(groups.values()))[0]
-    for group_stats, _ in list(groups.values())[1:]:
-        stats = stats.pooled(group_stats)
-    group_cmp = {label: Comparison.of(s, min_units) for label, (s, _) in groups.items()}
     guard_groups = _opponent_groups(guards)
-    guard_cmp = {label: Comparison.of(s, min_units) for label, (s, _) in guard_groups.items()}
-    shared = set(group_cmp) & set(guard_cmp)
+    confirm_groups = _opponent_groups(confirming)
+    shared = set(groups) & set(guard_groups)
     if shared:
         raise ValueError(f"--guard runs played the same opponents as gated runs ({sorted(shared)}):"
                          " pool them instead")
-    gate_input: ActionStats | Comparison = (Comparison.balanced(list(group_cmp.values()))
-                                            if balance else stats)
-    confirm_groups = _opponent_groups(confirming)
-    confirm_cmp = {label: Comparison.of(s, min_units)
-                   for label, (s, _) in confirm_groups.items()}
-    confirm_input: Comparison | None = None
-    if confirm_groups:
-        if balance:
-            confirm_input = Comparison.balanced(list(confirm_cmp.values()))
-        else:
-            pooled = [s for s, _ in confirm_groups.values()]
-            confirm_stats = pooled[0]
-            for s in pooled[1:]:
-                confirm_stats = confirm_stats.pooled(s)
-            confirm_input = Comparison.of(confirm_stats, min_units)
+    stats = _pool_all(groups)
+    # per-group comparisons: the guards, and every group's t in the summary
+    by_group = {label: Comparison.of(s, min_units)
+                for label, (s, _) in [*groups.items(), *guard_groups.items()]}
+    by_group.update({f"confirm:{label}": Comparison.of(s, min_units)
+                     for label, (s, _) in confirm_groups.items()})
     expert = default_consequents()
-    gate = safe_consequents(gate_input, expert, confidence, min_units,
-                            guards=list(guard_cmp.values()), confirm=confirm_input,
+    gate = safe_consequents(_combined(groups, balance, min_units), expert, confidence,
+                            min_units, guards=[by_group[label] for label in guard_groups],
+                            confirm=(_combined(confirm_groups, balance, min_units)
+                                     if confirm_groups else None),
                             candidates=candidates, t_min=t_min, guard_t=guard_t)
     data, _ = tables_from_state(run.config, run.q, run.pnn, vote=True,
                                 consequents=gate.consequents)
@@ -370,10 +373,7 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
                  "probes_weight": float(stats.w[:, :BASELINE].sum()),
                  "baseline_weight": float(stats.w[:, BASELINE].sum()),
                  "balance": balance, "t_min": t_min, "guard_t": guard_t,
-                 "groups": {label: {"runs": dirs, "probes_weight": float(s.w[:, :BASELINE].sum())}
-                            for label, (s, dirs) in groups.items()},
-                 "guards": {label: {"runs": dirs, "probes_weight": float(s.w[:, :BASELINE].sum())}
-                            for label, (s, dirs) in guard_groups.items()},
+                 "groups": _group_summary(groups), "guards": _group_summary(guard_groups),
                  "guarded": [{"rule": j, "to": a} for j, a in gate.guarded],
                  "confirm": {"runs": [str(r.run_dir) for r in confirming],
                              "candidates": candidates,
@@ -383,10 +383,10 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
                                           for j, a, t in gate.screened]},
                  "changes": gate.changes(expert), "strongest": gate.strongest(expert)},
     }
-    every = {**group_cmp, **guard_cmp,
-             **{f"confirm:{label}": c for label, c in confirm_cmp.items()}}
+    t_by_group = {label: c.t() for label, c in by_group.items()}
     for entry in [*summary["safe"]["changes"], *summary["safe"]["strongest"]]:
-        entry["t_by_group"] = _group_t(every, entry)
+        entry["t_by_group"] = {label: _finite(t[entry["rule"], entry["to"] - 1])
+                               for label, t in t_by_group.items()}
     return data, summary
 
 
