@@ -28,6 +28,8 @@ ACTIONS = ("shoot", "dribble", "pass", "intercept", "clear", "mark")
 TERMS = {"S": 0, "M": 1, "B": 2}
 N_RULES = 729
 EXPERT_RULES_PATH = Path(__file__).resolve().parent / "data" / "expert.rules"
+LEARNED_RULES_PATH = Path(__file__).resolve().parent / "data" / "learned.rules"
+TERM_NAMES = ("S", "M", "B")
 
 _CLAUSE = re.compile(r"^s([1-6])\s+is\s+(\S+)$")
 
@@ -149,3 +151,20 @@ def merge_rules(learned_consequents: np.ndarray, expert_text: str) -> np.ndarray
 
 def expert_text() -> str:
     return EXPERT_RULES_PATH.read_text()
+
+
+def learned_text() -> str:
+    """The learned changes the shipped default plays over the expert rules (make_default)."""
+    return LEARNED_RULES_PATH.read_text()
+
+
+def rule_line(j: int, action: int) -> str:
+    """The line that sets rule j (0..728) alone to action (1..6), e.g.
+    'if s1 is S and s2 is S and s3 is B and s4 is M and s5 is S and s6 is B then dribble'."""
+    if not 0 <= j < N_RULES:
+        raise ValueError(f"rule index {j} is outside 0..{N_RULES - 1}")
+    if not 1 <= action <= len(ACTIONS):
+        raise ValueError(f"action {action} is outside 1..{len(ACTIONS)}")
+    terms = [(j // 3 ** (5 - i)) % 3 for i in range(6)]  # j = t1*243 + ... + t6
+    clauses = " and ".join(f"s{i + 1} is {TERM_NAMES[t]}" for i, t in enumerate(terms))
+    return f"if {clauses} then {ACTIONS[action - 1]}"

@@ -263,14 +263,14 @@ def run_variant(v: Variant, base: TrainConfig, out: Path, matches: int, seed: in
 
 def run_expert(out: Path, matches: int, seed: int, seconds: float,
                quiet: bool = True) -> dict[str, Any]:
-    """The packaged expert tables on the same matches (no training)."""
-    import engine_c
+    """The expert rule base's tables on the same matches (no training)."""
+    from host_trainer.engine_team import expert_tables
 
     vdir = out / "expert"
     vdir.mkdir(parents=True, exist_ok=True)
-    _log(quiet, "expert: evaluating the packaged default tables")
-    ev = evaluate_tables(engine_c.default_tables(), vdir, matches, seed, seconds, quiet)
-    return {"name": "expert", "what": "the packaged expert rule base (not trained)",
+    _log(quiet, "expert: evaluating the expert rule base")
+    ev = evaluate_tables(expert_tables(), vdir, matches, seed, seconds, quiet)
+    return {"name": "expert", "what": "the expert rule base (not trained)",
             "changes": {}, "config": None, "training": None, "export": None, "eval": ev}
 
 

@@ -16,6 +16,14 @@ def register(commands: Any, bench: Any) -> None:
                    help="run the workers on a Ray cluster (ray.init address: auto, "
                         "ray://host:10001, local); needs the 'cluster' extra")
     p.set_defaults(func=_train)
+    d = commands.add_parser("default-team",
+                            help="build the shipped default team: probe runs, then the export")
+    d.add_argument("--out", required=True, help="directory of the probe runs and the export")
+    d.add_argument("--jobs", type=int, default=None,
+                   help="probe runs side by side (default: the cores, at most 3)")
+    d.add_argument("--install", action="store_true",
+                   help="write the result to engine_c/data/learned.rules and default.bin")
+    d.set_defaults(func=_default_team)
     _register_bench_train(bench)
     _register_bench_skills(bench)
     _register_export_eval(commands)
@@ -41,6 +49,26 @@ def _train(args: argparse.Namespace) -> int:
     print(f"trained {trainer.trial} trials into {args.out}; last period: "
           f"win rate {last.get('win_rate', float('nan')):.2f}, "
           f"prediction accuracy {last.get('prediction_accuracy', float('nan'))}")
+    return 0
+
+
+def _default_team(args: argparse.Namespace) -> int:
+    import json
+    import sys
+
+    from engine_c.tables import TableError
+    from host_trainer.default_team import build_default_team
+
+    try:
+        summary = build_default_team(args.out, jobs=args.jobs, install=args.install)
+    except (ValueError, RuntimeError, TableError, OSError) as err:  # RuleError is a ValueError
+        print(f"mirosot default-team: {err}", file=sys.stderr)
+        return 2
+    team = summary["default_team"]
+    print(json.dumps({"sha256": summary["sha256"], **team}, sort_keys=True))
+    if not team["same_as_shipped"] and not args.install:
+        print("mirosot default-team: learned.rules differs from engine_c/data/learned.rules "
+              "(pass --install to ship it)", file=sys.stderr)
     return 0
 
 
@@ -86,7 +114,8 @@ def _register_export_eval(commands: Any) -> None:
                     help="q values unscaled (default: scaled to max |q| = 8192, same decisions)")
     ex.set_defaults(func=_export)
     ev = commands.add_parser("eval", help="play full matches with the C engine vs the tiers")
-    ev.add_argument("--tables", default="default", help="table file, or 'default'")
+    ev.add_argument("--tables", default="default",
+                    help="table file, 'default' (the shipped team) or 'expert' (the expert rules)")
     ev.add_argument("--opponent", default="all",
                     help="tier1..tier4, expert (the expert rule base on the C engine), "
                          "tables:PATH (the C engine on a table file), a comma-separated "

@@ -163,10 +163,11 @@ def expert_consequents() -> np.ndarray:
 def expert_tables() -> bytes:
     """The expert team's tables, compiled from expert.rules as engine_c/make_default.py
     does (one-hot q values, q-max selection). Not engine_c/data/default.bin: the packaged
-    default may become a learned team, the expert opponent stays the rule base."""
-    from engine_c.make_default import default_table_bytes
+    default is the learned team (expert.rules with learned.rules over it), the expert
+    opponent stays the rule base."""
+    from engine_c.make_default import expert_table_bytes
 
-    return default_table_bytes()
+    return expert_table_bytes()
 
 
 def opponent_team(spec: str, limits: object, fps: float,

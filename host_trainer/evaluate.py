@@ -1,7 +1,10 @@
 """Evaluation matches: our team run by the C engine exactly as on site, against the tiers.
 
-`mirosot eval --tables team.bin|default --opponent tier1|..|tier4|expert|tables:PATH|all
+`mirosot eval --tables team.bin|default|expert --opponent tier1|..|tier4|expert|tables:PATH|all
 --matches N --seed S [--seconds SECS] [--json]`
+
+`--tables default` is the shipped team (engine_c/data/default.bin), `--tables expert` the
+expert rule base alone (what the shipped team's learned rules change).
 
 Opponents: the scripted tiers (`all` = the four), `expert` (the expert rule base,
 engine_c/data/expert.rules, run by the C engine: host_trainer.engine_team.expert_tables)
@@ -53,6 +56,7 @@ from host_trainer.engine_team import (
     DecisionLog,
     EngineTeam,
     decided_pairs,
+    expert_tables,
     opponent_team,
 )
 
@@ -61,17 +65,21 @@ SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}  # = attem
 
 
 def resolve_tables(spec: str | Path | bytes) -> bytes:
-    """'default' -> the packaged tables; a path -> its bytes (checked by the engine)."""
+    """'default' -> the packaged tables (the shipped team); 'expert' -> the expert rule
+    base alone (engine_team.expert_tables); a path -> its bytes (checked by the engine)."""
     import engine_c
 
     if isinstance(spec, bytes):
         data = spec
     elif str(spec) == "default":
         data = engine_c.default_tables()
+    elif str(spec) == "expert":
+        data = expert_tables()
     else:
         p = Path(spec)
         if not p.is_file():
-            raise ValueError(f"table file {p} does not exist (or pass --tables default)")
+            raise ValueError(f"table file {p} does not exist (or pass --tables default or "
+                             "--tables expert)")
         data = p.read_bytes()
     engine_c.Engine(data)  # TableError with the loader's reason if refused
     return data

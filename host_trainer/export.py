@@ -13,8 +13,8 @@ From the run's checkpoint (its latest state) the tables carry:
   (the paper's Sect. 2.3, last paragraph: "the action of the learning agent in the
   joint-action with the maximum q value serves as the consequent part"); ties go
   to the lower action, as the engine's argmax. A rule whose q block is constant
-  (never updated in learning) keeps the consequent of the packaged default
-  (expert) tables: an untrained rule has no preferred action of its own. With
+  (never updated in learning) keeps the consequent of the expert rule base
+  (engine_c/data/expert.rules): an untrained rule has no preferred action of its own. With
   `--compact` these consequents are the whole policy (no q values), combined by
   Eq 15 and Eq 26. With `--vote` they are played as the expert rule base is
   (engine_c/make_default.py): one-hot q values with q-max selection, i.e. the action
@@ -95,7 +95,7 @@ class RunState:
         return default_memberships()
 
     def consequents(self) -> np.ndarray:
-        return greedy_consequents(self.shared_q, default_consequents())
+        return greedy_consequents(self.shared_q, expert_consequents())
 
 
 def load_run(run_dir: str | Path) -> RunState:
@@ -144,11 +144,12 @@ def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
     return pnn, moved, settled
 
 
-def default_consequents() -> np.ndarray:
-    import engine_c
-    from engine_c.tables import read_tables
+def expert_consequents() -> np.ndarray:
+    """(729,) the expert rule base's actions: the fallback of untrained rules and the
+    safe export's baseline. Not the shipped default.bin, which is itself a learned team."""
+    from host_trainer.engine_team import expert_consequents as compiled
 
-    return read_tables(engine_c.default_tables()).consequents.astype(np.int64)
+    return compiled()
 
 
 def greedy_consequents(q_shared: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -198,7 +199,7 @@ def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool =
     shared = q.mean(axis=0)
     if consequents is not None and not vote:
         raise ValueError("given consequents are exported as a vote only")
-    cons = (greedy_consequents(shared, default_consequents()) if consequents is None
+    cons = (greedy_consequents(shared, expert_consequents()) if consequents is None
             else np.asarray(consequents, dtype=np.int64))
     params = table_params(cfg)
     if vote:  # as the expert rule base: q-max over one-hot q, no teammates, no PNN
@@ -233,7 +234,7 @@ def export_state(run: RunState, compact: bool = False, scale_q: bool = True,
     data, scale = tables_from_state(cfg, run.q, pnn, compact, scale_q, vote)
     constant = run.shared_q.reshape(729, -1)
     form = "compact" if compact else "vote" if vote else "full"
-    fallback = default_consequents()
+    fallback = expert_consequents()
     cons = greedy_consequents(run.shared_q, fallback)
     summary = {
         "run": str(run.run_dir), "trial": run.trial, "form": form,
@@ -353,7 +354,7 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
                 for label, (s, _) in [*groups.items(), *guard_groups.items()]}
     by_group.update({f"confirm:{label}": Comparison.of(s, min_units)
                      for label, (s, _) in confirm_groups.items()})
-    expert = default_consequents()
+    expert = expert_consequents()
     gate = safe_consequents(_combined(groups, balance, min_units), expert, confidence,
                             min_units, guards=[by_group[label] for label in guard_groups],
                             confirm=(_combined(confirm_groups, balance, min_units)

@@ -14,7 +14,7 @@ deviations that differ from one training seed to the next are estimation noise;
 deviations that recur across seeds are what the learning systematically prefers (for
 the objective it is given), and more training does not remove them.
 
-`python -m host_trainer.policy_diff --reference default TABLE... [--opponent tier4,expert]
+`python -m host_trainer.policy_diff --reference expert TABLE... [--opponent tier4,expert]
 [--matches 4] [--seconds 120] [--seed 0] [--json OUT]`
 """
 
@@ -102,8 +102,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m host_trainer.policy_diff",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("tables", nargs="+", help="learned team.bin files")
-    ap.add_argument("--reference", default="default",
-                    help="the team that plays: team.bin or 'default' (the expert rules)")
+    ap.add_argument("--reference", default="expert",
+                    help="the team that plays: team.bin, 'expert' (the expert rules, the "
+                         "learner's warm start) or 'default' (the shipped team)")
     ap.add_argument("--opponent", default="tier4,expert")
     ap.add_argument("--matches", type=int, default=4)
     ap.add_argument("--seconds", type=float, default=120.0)

@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     from host_trainer.evaluate import resolve_opponents, resolve_tables
 
     p = argparse.ArgumentParser(prog="python -m host_trainer.quantize_report")
-    p.add_argument("--tables", required=True, help="table file or 'default'")
+    p.add_argument("--tables", required=True, help="table file, 'default' or 'expert'")
     p.add_argument("--run", help="run directory: compare with its float checkpoint policy")
     p.add_argument("--compact", action="store_true", help="the run was exported --compact")
     p.add_argument("--opponent", default="tier1")

@@ -85,3 +85,38 @@ def test_merge_refuses_bad_base() -> None:
 
 def test_comments_and_blank_lines_ignored() -> None:
     assert parse_rules("# only a comment\n\n   \n") == []
+
+
+@given(st.integers(0, 728), st.integers(1, 6))
+def test_rule_line_sets_exactly_one_rule(j: int, action: int) -> None:
+    """rule_line writes the rule grammar for one rule index: it parses back to that index
+    alone (j = t1*243 + ... + t6) and that action."""
+    from engine_c.rules import parse_line, rule_line
+
+    rule = parse_line(rule_line(j, action), 1)
+    assert rule is not None and rule.indices() == [j] and rule.action == action
+
+
+@pytest.mark.parametrize(("j", "action"), [(-1, 1), (729, 1), (0, 0), (0, 7)])
+def test_rule_line_refuses_out_of_range(j: int, action: int) -> None:
+    from engine_c.rules import rule_line
+
+    with pytest.raises(ValueError, match="outside"):
+        rule_line(j, action)
+
+
+def test_shipped_learned_rules_each_change_the_expert() -> None:
+    """Every line of the shipped learned.rules sets one rule to an action other than the
+    expert's (a line that changes nothing would be a stale record); the shipped default
+    is the expert rule base with exactly those changes."""
+    from engine_c.make_default import default_consequents, expert_consequents, learned_changes
+    from engine_c.rules import learned_text
+
+    lines = parse_rules(learned_text())
+    expert = expert_consequents()
+    changed = {j for r in lines for j in r.indices()}
+    assert all(len(r.indices()) == 1 and expert[r.indices()[0]] != r.action for r in lines)
+    assert len(changed) == len(lines)
+    assert {j for j, _, _ in learned_changes()} == changed
+    shipped = default_consequents()
+    assert np.array_equal(np.flatnonzero(shipped != expert), sorted(changed))

@@ -263,10 +263,10 @@ def test_bad_input_is_refused() -> None:
 def test_expert_team_rates_in_matches_are_not_near_zero() -> None:
     """The skill-episode measure gave the expert team 0-5 % in matches; completions over
     attempts must give it rates of the order of its scenario successes."""
-    import engine_c
+    from host_trainer.engine_team import expert_tables
     from host_trainer.evaluate import play_evaluation
 
-    m = play_evaluation(engine_c.default_tables(), "tier2", 4, 0, seconds=30.0).metrics
+    m = play_evaluation(expert_tables(), "tier2", 4, 0, seconds=30.0).metrics
     counted = [name for name in ("shoot", "pass") if m["attempts"][name] > 10]
     assert counted, m["attempts"]
     assert max(m["success"][name] for name in counted) > 0.2, m["success"]

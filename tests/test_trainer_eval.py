@@ -1,5 +1,5 @@
 """`mirosot eval`: short matches with the C engine as on site; JSON keys and ranges,
-determinism for a seed, `--tables default`, the engine team, bad input."""
+determinism for a seed, `--tables default` and `expert`, the engine team, bad input."""
 
 from __future__ import annotations
 
@@ -38,10 +38,20 @@ def test_default_tables_json(capsys: pytest.CaptureFixture[str]) -> None:
     for v in m["success"].values():
         assert v is None or 0.0 <= v <= 1.0
     assert m["goal_diff_per_match"] == (m["goals_for"] - m["goals_against"]) / 2
-    # the default (expert, compact) table stores no PNN sample: nothing to predict with
+    # the default table (expert rules + learned.rules, a vote) stores no PNN sample
     assert m["prediction_accuracy"] is None
     assert m["decisions"] > 0 and sum(m["attempts"].values()) > 0
     assert set(m["attempts"]) == set(m["attempts_discarded"]) == set(m["success"])
+
+
+def test_expert_tables_are_the_rule_base_alone(capsys: pytest.CaptureFixture[str]) -> None:
+    """`--tables expert` plays expert.rules without the shipped learned rules."""
+    from host_trainer.engine_team import expert_tables
+
+    out = _eval_json(capsys, "--tables", "expert", "--opponent", "tier1", "--matches", "1",
+                     "--seed", "3", "--seconds", "4")
+    assert out["tables_sha256"] == hashlib.sha256(expert_tables()).hexdigest()
+    assert expert_tables() != engine_c.default_tables()  # the shipped team changes rules
 
 
 def test_same_seed_same_result_other_seed_other_play(tmp_path: Path,

@@ -18,7 +18,7 @@ from host_trainer.evaluate import play_evaluation
 from host_trainer.export import (
     Q_TARGET,
     c_identifier,
-    default_consequents,
+    expert_consequents,
     export_state,
     export_tables,
     greedy_consequents,
@@ -162,7 +162,7 @@ def test_vote_export_is_the_greedy_consequents_voted(run_dir: Path, tmp_path: Pa
 
     data, summary = export_tables(run_dir, vote=True)
     t = read_tables(data)
-    want = greedy_consequents(load_run(run_dir).shared_q, default_consequents())
+    want = greedy_consequents(load_run(run_dir).shared_q, expert_consequents())
     assert summary["form"] == "vote" and summary["n_joint_teammates"] == 0
     assert t.consequents.tolist() == want.tolist() and t.params["selection_mode"] == 1
     assert t.n_joint_teammates == 0
@@ -188,7 +188,7 @@ def test_greedy_consequents_hand_case() -> None:
     q[6, :, :] = -1.0
     q[6, 4, 0] = -0.5  # rule 6: all negative, the largest is own action 5
     q[7, 1, 3] = q[7, 3, 3] = 2.0  # rule 7: a tie goes to the lower action (2)
-    fallback = default_consequents()
+    fallback = expert_consequents()
     got = greedy_consequents(q, fallback)
     assert (got[5], got[6], got[7]) == (3, 5, 2)
     untouched = [j for j in range(729) if j not in (5, 6, 7)]

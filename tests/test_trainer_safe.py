@@ -272,7 +272,7 @@ def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     reported changes; the engine loads them. A run without probes is refused."""
     import engine_c
     from engine_c.tables import read_tables
-    from host_trainer.export import default_consequents
+    from host_trainer.export import expert_consequents
     from mirosot.cli import main
 
     run_training(TrainConfig(**TINY), tmp_path / "run", progress=False)
@@ -281,7 +281,7 @@ def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     summary = json.loads(capsys.readouterr().out)
     assert summary["form"] == "safe" and summary["n_joint_teammates"] == 0
     tables = read_tables(out.read_bytes())
-    expert = default_consequents()
+    expert = expert_consequents()
     changed = {c["rule"]: c["to"] for c in summary["safe"]["changes"]}
     assert summary["rules_changed_from_default"] == len(changed)
     want = expert.copy()
