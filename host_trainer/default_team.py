@@ -7,7 +7,8 @@
    3 % of its decision ticks (docs/training.md "Safe export"). They run side by side,
    `--jobs` at a time (default: the machine's cores, at most 3), each into its own
    directory under --out; a run already there is resumed (a finished one is only
-   loaded), so the command can be killed and started again.
+   loaded), so the command can be killed and started again. A lock file per run
+   refuses a second writer (a worker left over from a killed call).
 2. The export the shipped team was chosen by (EXPORT_OPTIONS): a rule's action is
    changed from the expert's where the probes against the expert team give t > 3 for
    another action and that action's t is >= 0 against tier4 and tier3 (`mirosot export
@@ -26,13 +27,16 @@ Everything is seeded, so the same configs give the same learned.rules on any mac
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import multiprocessing
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -56,6 +60,20 @@ GATED = "expert"  # the run whose probes select the changes; the others guard
 EXPORT_OPTIONS: dict[str, Any] = {"t_min": 3.0, "guard_t": 0.0}
 
 
+@contextmanager
+def run_lock(run_dir: Path) -> Iterator[None]:
+    """Hold run_dir/.lock: a second writer of the same checkpoint (say a worker left over
+    from a killed call) is refused instead of racing it."""
+    run_dir.mkdir(parents=True, exist_ok=True)
+    with open(run_dir / ".lock", "w") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ValueError(f"another process is training {run_dir} (its .lock is held); "
+                             "wait for it or stop it") from None
+        yield
+
+
 def train_probe(config_path: str, out_dir: str) -> dict[str, Any]:
     """Train (or resume, or only load a finished) probe run; its trials and wall time."""
     from host_trainer.config import TrainConfig
@@ -63,8 +81,9 @@ def train_probe(config_path: str, out_dir: str) -> dict[str, Any]:
 
     cfg = TrainConfig.from_toml(config_path)
     start = time.perf_counter()
-    resume = (Path(out_dir) / CHECKPOINT).exists()
-    trainer = run_training(cfg, out_dir, resume=resume, progress=False)
+    with run_lock(Path(out_dir)):
+        resume = (Path(out_dir) / CHECKPOINT).exists()
+        trainer = run_training(cfg, out_dir, resume=resume, progress=False)
     return {"run": out_dir, "config": config_path, "trials": trainer.trial,
             "resumed": resume, "seconds": round(time.perf_counter() - start, 1)}
 
@@ -84,14 +103,24 @@ def train_probes(out: Path, probes: tuple[Probe, ...], jobs: int,
             print(f"default-team: probe run {p.name} done ({done[-1]['seconds']} s)", file=log)
         return done
     context = multiprocessing.get_context("spawn")
+    results: dict[str, dict[str, Any]] = {}
+    failed: list[str] = []
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        futures = [(p, pool.submit(train_probe, str(p.config), str(out / p.name)))
-                   for p in probes]
-        done = []
-        for p, future in futures:
-            done.append(future.result())
-            print(f"default-team: probe run {p.name} done ({done[-1]['seconds']} s)", file=log)
-    return done
+        futures = {pool.submit(train_probe, str(p.config), str(out / p.name)): p.name
+                   for p in probes}
+        for future in as_completed(futures):
+            name = futures[future]
+            try:
+                results[name] = future.result()
+            except Exception as err:  # reported now; the other runs go on (checkpointed)
+                failed.append(f"{name}: {err}")
+                print(f"default-team: probe run {name} failed: {err}", file=log)
+                continue
+            print(f"default-team: probe run {name} done ({results[name]['seconds']} s)",
+                  file=log)
+    if failed:
+        raise RuntimeError("probe runs failed (" + "; ".join(failed) + ")")
+    return [results[p.name] for p in probes]
 
 
 def learned_rules_text(summary: dict[str, Any], command: str) -> str:

@@ -7,6 +7,7 @@ probe runs without the gated one, a learned.rules that does not compile)."""
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -103,6 +104,19 @@ def test_refusals(tmp_path: Path, shipped_paths: Path) -> None:
         install_learned_rules("# header\nif s7 is S then shoot\n")
     assert not (shipped_paths / "learned.rules").exists()
     assert not (shipped_paths / "default.bin").exists()
+
+
+def test_a_run_being_trained_is_not_trained_twice(tmp_path: Path) -> None:
+    """A second writer of the same run (a worker left over from a killed call) is refused
+    while the first holds the run's lock; a failed run is reported by name."""
+    probes = tiny_probes(tmp_path)
+    out = tmp_path / "team"
+    with default_team.run_lock(out / "tier4"):
+        with pytest.raises(ValueError, match="another process is training"):
+            default_team.train_probe(str(probes[1].config), str(out / "tier4"))
+        with pytest.raises(RuntimeError, match="tier4: another process"):
+            default_team.train_probes(out, probes[1:2], jobs=2, log=open(os.devnull, "w"))
+    assert not (out / "tier4" / "checkpoint.npz").exists()
 
 
 def test_cli_reports_a_bad_jobs_count(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
