@@ -49,14 +49,17 @@ def expert_consequents() -> np.ndarray:
     return np.asarray(compile_rules(expert_text()))
 
 
-def default_consequents() -> np.ndarray:
-    """(729,) the shipped team's actions: learned.rules written over the expert rules."""
-    return np.asarray(compile_rules(learned_text(), base=expert_consequents()))
+def default_consequents(expert: np.ndarray | None = None) -> np.ndarray:
+    """(729,) the shipped team's actions: learned.rules written over the expert rules
+    (`expert`, if already compiled)."""
+    base = expert_consequents() if expert is None else expert
+    return np.asarray(compile_rules(learned_text(), base=base))
 
 
 def learned_changes() -> list[tuple[int, int, int]]:
     """(rule, expert action, shipped action) of every rule learned.rules changes."""
-    expert, shipped = expert_consequents(), default_consequents()
+    expert = expert_consequents()
+    shipped = default_consequents(expert)
     return [(int(j), int(expert[j]), int(shipped[j])) for j in np.flatnonzero(expert != shipped)]
 
 

@@ -29,7 +29,7 @@ TERMS = {"S": 0, "M": 1, "B": 2}
 N_RULES = 729
 EXPERT_RULES_PATH = Path(__file__).resolve().parent / "data" / "expert.rules"
 LEARNED_RULES_PATH = Path(__file__).resolve().parent / "data" / "learned.rules"
-TERM_NAMES = ("S", "M", "B")
+TERM_NAMES = tuple(TERMS)  # index -> "S", "M", "B"
 
 _CLAUSE = re.compile(r"^s([1-6])\s+is\s+(\S+)$")
 

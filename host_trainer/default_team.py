@@ -88,6 +88,10 @@ def train_probe(config_path: str, out_dir: str) -> dict[str, Any]:
             "resumed": resume, "seconds": round(time.perf_counter() - start, 1)}
 
 
+def _log_done(name: str, result: dict[str, Any], log: Any) -> None:
+    print(f"default-team: probe run {name} done ({result['seconds']} s)", file=log)
+
+
 def train_probes(out: Path, probes: tuple[Probe, ...], jobs: int,
                  log: Any = sys.stderr) -> list[dict[str, Any]]:
     """Every probe run, `jobs` processes at a time (spawned: no engine state is forked)."""
@@ -100,7 +104,7 @@ def train_probes(out: Path, probes: tuple[Probe, ...], jobs: int,
         done = []
         for p in probes:
             done.append(train_probe(str(p.config), str(out / p.name)))
-            print(f"default-team: probe run {p.name} done ({done[-1]['seconds']} s)", file=log)
+            _log_done(p.name, done[-1], log)
         return done
     context = multiprocessing.get_context("spawn")
     results: dict[str, dict[str, Any]] = {}
@@ -116,8 +120,7 @@ def train_probes(out: Path, probes: tuple[Probe, ...], jobs: int,
                 failed.append(f"{name}: {err}")
                 print(f"default-team: probe run {name} failed: {err}", file=log)
                 continue
-            print(f"default-team: probe run {name} done ({results[name]['seconds']} s)",
-                  file=log)
+            _log_done(name, results[name], log)
     if failed:
         raise RuntimeError("probe runs failed (" + "; ".join(failed) + ")")
     return [results[p.name] for p in probes]

@@ -154,10 +154,11 @@ TABLES_PREFIX = "tables:"
 
 def expert_consequents() -> np.ndarray:
     """(729,) the expert rule base's consequent action (1..6) of every rule, compiled now
-    from engine_c/data/expert.rules (engine_c.rules)."""
-    from engine_c.rules import compile_rules, expert_text
+    from engine_c/data/expert.rules (engine_c.make_default). Not the shipped default.bin,
+    which is itself a learned team."""
+    from engine_c.make_default import expert_consequents as compiled
 
-    return np.asarray(compile_rules(expert_text()), dtype=np.int64)
+    return compiled().astype(np.int64)
 
 
 def expert_tables() -> bytes:

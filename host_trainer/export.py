@@ -60,6 +60,7 @@ import numpy as np
 
 from host_trainer.action_stats import BASELINE, ActionStats, Comparison, safe_consequents
 from host_trainer.config import TrainConfig
+from host_trainer.engine_team import expert_consequents  # the fallback and the gate's baseline
 from host_trainer.pnn import PNN
 
 CHECKPOINT = "checkpoint.npz"
@@ -142,14 +143,6 @@ def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
     learner.pnn = pnn
     moved, settled = pnn.relabel_until_settled(learner.preferred, rounds)
     return pnn, moved, settled
-
-
-def expert_consequents() -> np.ndarray:
-    """(729,) the expert rule base's actions: the fallback of untrained rules and the
-    safe export's baseline. Not the shipped default.bin, which is itself a learned team."""
-    from host_trainer.engine_team import expert_consequents as compiled
-
-    return compiled()
 
 
 def greedy_consequents(q_shared: np.ndarray, fallback: np.ndarray) -> np.ndarray:
@@ -291,12 +284,12 @@ def _pool_all(groups: dict[str, tuple[ActionStats, list[str]]]) -> ActionStats:
     return stats
 
 
-def _combined(groups: dict[str, tuple[ActionStats, list[str]]], balance: bool,
+def _combined(comparisons: list[Comparison], pooled: ActionStats, balance: bool,
               min_units: int) -> Comparison:
     """The groups' comparison: each group weighing the same (balance), or pooled."""
     if balance:
-        return Comparison.balanced([Comparison.of(s, min_units) for s, _ in groups.values()])
-    return Comparison.of(_pool_all(groups), min_units)
+        return Comparison.balanced(comparisons)
+    return Comparison.of(pooled, min_units)
 
 
 def _group_summary(groups: dict[str, tuple[ActionStats, list[str]]]) -> dict[str, Any]:
@@ -355,11 +348,14 @@ def export_safe(run_dir: str | Path, confidence: float = 0.95, min_units: int = 
     by_group.update({f"confirm:{label}": Comparison.of(s, min_units)
                      for label, (s, _) in confirm_groups.items()})
     expert = expert_consequents()
-    gate = safe_consequents(_combined(groups, balance, min_units), expert, confidence,
-                            min_units, guards=[by_group[label] for label in guard_groups],
-                            confirm=(_combined(confirm_groups, balance, min_units)
-                                     if confirm_groups else None),
-                            candidates=candidates, t_min=t_min, guard_t=guard_t)
+    gate_input = _combined([by_group[label] for label in groups], stats, balance, min_units)
+    confirm_input = (_combined([by_group[f"confirm:{label}"] for label in confirm_groups],
+                               _pool_all(confirm_groups), balance, min_units)
+                     if confirm_groups else None)
+    gate = safe_consequents(gate_input, expert, confidence, min_units,
+                            guards=[by_group[label] for label in guard_groups],
+                            confirm=confirm_input, candidates=candidates, t_min=t_min,
+                            guard_t=guard_t)
     data, _ = tables_from_state(run.config, run.q, run.pnn, vote=True,
                                 consequents=gate.consequents)
     summary: dict[str, Any] = {
