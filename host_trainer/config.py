@@ -62,15 +62,6 @@ class TrainConfig:
     """'eq26': nearest action to the defuzzified Eq 15 output; 'qmax': argmax of Eq 16."""
     next_value: str = "expected"
     """Next-state value of Eq 17: 'expected' (Eq 2-3, own Boltzmann policy) or 'max' (Eq 1)."""
-    value_form: str = "q"
-    """'q': the paper's fuzzy Q-learning, each rule's q(j, a) learned from the TD error of
-    Eq 17 (bootstrapped on Eq 2-3's expected value). 'advantage' (not in the paper;
-    docs/training.md "Advantage form"): q(j, a, l) = v_j + A(j, a, l) with a per-rule
-    state value v_j learned by TD(lambda) on V(s) = sum_j alpha_bar_j v_j from every
-    decision, and A learned on the residual r + gamma V(s') - V(s) - A(s, a). The argmax
-    is unchanged (V cancels), but an action's value inside a rule is measured against the
-    value of the states it was played in, not against the rule's average state. Single
-    process only (workers = 1, no Ray): the workers do not exchange v."""
     joint_action_source: str = "predicted"
     """Teammates' part of the updated joint action: 'predicted' (PNN, the paper) or 'actual'."""
     rule_prune: float = 0.001
@@ -231,7 +222,7 @@ class TrainConfig:
             if high is not None and v > high:
                 raise ValueError(f"{name} must be <= {high}, got {v}")
         choices = {"trace_kind": ("replacing", "accumulating"), "selection": ("eq26", "qmax"),
-                   "next_value": ("expected", "max"), "value_form": ("q", "advantage"),
+                   "next_value": ("expected", "max"),
                    "joint_action_source": ("predicted", "actual"),
                    "teammate_prediction": ("pnn", "uniform"),
                    "initial_policy": ("zero", "expert")}  # fmt: skip
@@ -260,9 +251,6 @@ class TrainConfig:
         if self.probe_rate > 0.0 and self.workers != 1:
             raise ValueError("probe_rate > 0 needs workers = 1 (parallel workers do not "
                              f"exchange the probe statistics), got workers {self.workers}")
-        if self.value_form == "advantage" and self.workers != 1:
-            raise ValueError("value_form = 'advantage' needs workers = 1 (parallel workers do "
-                             f"not exchange the rule values v), got workers {self.workers}")
         if self.pnn_loss_min > self.pnn_loss_max:
             raise ValueError(f"pnn_loss_min must be <= pnn_loss_max ({self.pnn_loss_max}), "
                              f"got {self.pnn_loss_min}")

@@ -29,6 +29,10 @@ N_TERMS = 3
 N_RULES = 729
 N_ACTIONS = 6
 N_AGENTS = 4
+MARGINAL_CHUNK = 512
+"""Fired entries per step of `FuzzyQ.fired_marginals` (measured at m = 3: 512 x 6 x 216
+gathered q values stay in cache, the whole batch at once was 4x slower; entries sorted
+by rule a further 1.4x)."""
 
 
 def default_memberships() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -171,19 +175,60 @@ def trace_horizon(gamma: float, lam: float, cutoff: float, cap: int = 256) -> in
     return int(min(cap, max(1, math.ceil(math.log(cutoff) / math.log(gl)))))
 
 
+@dataclass
+class Fired:
+    """The rules that fired for every agent decision of one tick, sparse.
+
+    Entry e is rule `rule[e]` of decision row `row[e]` (row = match * 4 + agent) with
+    normalised strength `alpha[e]` > 0, rows ascending and rules ascending within a row
+    (the C order of the dense (B, 4, 729)). Every row fires at least one rule (the
+    winner-rule fallback of `rule_strengths`), so `starts[r]` is the first entry of row r.
+    A state fires about 65 of the 729 rules (measured at the default memberships), so
+    Eq 12-18 over the entries cost a tenth of the dense sweep."""
+
+    row: np.ndarray
+    rule: np.ndarray
+    alpha: np.ndarray
+    starts: np.ndarray
+    rows: int
+
+    @classmethod
+    def from_dense(cls, alpha_bar: np.ndarray) -> Fired:
+        """alpha_bar (..., 729) -> the entries > 0, rows in C order of the leading axes."""
+        flat = alpha_bar.reshape(-1, N_RULES)
+        row, rule = np.nonzero(flat > 0.0)
+        starts = np.searchsorted(row, np.arange(flat.shape[0]))
+        return cls(row=row, rule=rule, alpha=flat[row, rule], starts=starts, rows=flat.shape[0])
+
+    @property
+    def agent(self) -> np.ndarray:
+        return self.row % N_AGENTS
+
+    def row_sum(self, values: np.ndarray) -> np.ndarray:
+        """sum over each row's entries: values (n, ...) -> (rows, ...), in entry order."""
+        return np.add.reduceat(values, self.starts, axis=0)
+
+    def dense(self, values: np.ndarray | None = None, fill: float = 0.0) -> np.ndarray:
+        """(rows, 729) with `values` (default alpha) at the fired entries, `fill` elsewhere."""
+        out = np.full((self.rows, N_RULES), fill, dtype=np.float64 if values is None
+                      else np.asarray(values).dtype)
+        out[self.row, self.rule] = self.alpha if values is None else values
+        return out
+
+
 class Traces:
-    """Eligibility traces (Eq 19) of B x 4 agents as the last H decision ticks.
+    """Eligibility traces (Eq 19) of B matches x 4 agents, each decision row on its own.
 
-    Tick k holds weights w_k[b, i, j] = alpha_bar_j(s_k) (0 where agent i did not decide)
-    and the chosen joint index idx_k[b, i, j]. The trace of (i, j, l) at tick t is
-    sum_k (gamma lambda)^(t-k) w_k [idx_k = l] ('accumulating', Eq 19 with increment
-    alpha_bar). 'replacing': when rule j fires again for (b, i), its older ticks are
-    cleared, so its trace is (gamma lambda)^(t-k*) alpha_bar_j(s_k*) on the latest choice
-    only (Singh and Sutton's replacing traces: the other actions of the rule reset to 0).
-
-    Each tick is stored sparsely - only the (b, i, j) whose rule fired, in C order - since
-    a state fires a few dozen of the 729 rules; Eq 18 then adds the same products in the
-    same order as a dense (H, B, 4, 729) sweep would, so q is bit-identical to it.
+    An entry is one fired rule of one decision: its row (match * 4 + agent), strength
+    w = alpha_bar_j(s_k), the flat q index of the chosen joint action l and the row's own
+    decision count k. The trace of (row, j, l) after the row's n-th decision is
+    sum_k (gamma lambda)^(n-1-k) w_k [l_k = l] ('accumulating', Eq 19 with increment
+    alpha_bar; the latest decision has age 0). 'replacing': a rule that fires again in the
+    row drops its older entries (Singh and Sutton's replacing traces: the other actions
+    of the rule reset to 0). Ages count the row's own decisions only: ticks in which a
+    match did not decide (out of play) and other matches' decisions never decay or evict
+    a row's traces (docs/training.md "Credit"). Entries of age >= H (weight below
+    trace_cutoff) are dropped; `end` drops a match's entries at an episode boundary.
     """
 
     def __init__(self, batch: int, n_joint: int, gamma: float, lam: float, cutoff: float,
@@ -194,81 +239,70 @@ class Traces:
         self.decay = gamma * lam
         self.horizon = trace_horizon(gamma, lam, cutoff)
         self.n_joint = n_joint
-        # per slot: (b, i, j, w, idx) of the rules that fired at that tick
-        self.slots: list[tuple[np.ndarray, ...] | None] = [None] * self.horizon
-        self.tick = np.full(self.horizon, -1, dtype=np.int64)  # -1 = empty slot
-        # replacing: the tick of each (b, i, j)'s latest firing; older ticks are cleared
-        self.latest = np.full((batch, N_AGENTS, N_RULES), -1, dtype=np.int64)
-        self.now = 0
+        self.batch = batch
+        self.steps = np.zeros(batch * N_AGENTS, dtype=np.int64)  # decisions taken per row
+        self.latest = np.full((batch * N_AGENTS, N_RULES), -1, dtype=np.int64)  # replacing
+        self.reset()
 
     def reset(self) -> None:
-        self.slots = [None] * self.horizon
-        self.tick[:] = -1
-        self.latest[:] = -1
-        self.now = 0
+        self.row = np.zeros(0, dtype=np.int64)
+        self.rule = np.zeros(0, dtype=np.int64)
+        self.w = np.zeros(0)
+        self.flat = np.zeros(0, dtype=np.int64)
+        self.tick = np.zeros(0, dtype=np.int64)
 
-    def push(self, alpha_bar: np.ndarray, joint_idx: np.ndarray, decided: np.ndarray) -> None:
-        """Eq 19 at tick `now`: alpha_bar (B,4,729), joint_idx (B,4,729), decided (B,4) bool."""
-        w = np.where(decided[..., None], alpha_bar, 0.0)
-        b, i, j = np.nonzero(w > 0.0)
-        slot = self.now % self.horizon
-        self.slots[slot] = (b, i, j, w[b, i, j], joint_idx[b, i, j])
-        self.tick[slot] = self.now
+    def _keep(self, keep: np.ndarray) -> None:
+        self.row, self.rule, self.w = self.row[keep], self.rule[keep], self.w[keep]
+        self.flat, self.tick = self.flat[keep], self.tick[keep]
+
+    def push(self, fired: Fired, joint_idx: np.ndarray, decided: np.ndarray) -> None:
+        """Eq 19 for the rows that decided: fired entries, joint_idx (n,) the chosen joint
+        index of each entry, decided (B, 4) bool."""
+        did = np.asarray(decided).reshape(-1)
+        take = did[fired.row]
+        row, rule = fired.row[take], fired.rule[take]
+        tick = self.steps[row]
+        flat = ((row % N_AGENTS) * N_RULES + rule) * self.n_joint + joint_idx[take]
+        self.row = np.concatenate((self.row, row))
+        self.rule = np.concatenate((self.rule, rule))
+        self.w = np.concatenate((self.w, fired.alpha[take]))
+        self.flat = np.concatenate((self.flat, flat))
+        self.tick = np.concatenate((self.tick, tick))
+        self.steps += did
+        keep = self.steps[self.row] - self.tick <= self.horizon  # age = steps - 1 - tick < H
         if self.kind == "replacing":
-            self.latest[b, i, j] = self.now
+            self.latest[row, rule] = tick
+            keep &= self.latest[self.row, self.rule] == self.tick
+        self._keep(keep)
 
-    def advance(self) -> None:
-        """One decision tick passes (every trace decays by gamma*lambda)."""
-        self.now += 1
+    def end(self, matches: np.ndarray) -> None:
+        """Episode boundary of the matches where `matches` (B,) is True: their traces go."""
+        if np.any(matches):
+            self._keep(~np.asarray(matches)[self.row // N_AGENTS])
 
     def apply(self, q: np.ndarray, delta: np.ndarray) -> None:
-        """Eq 18: q[i, j, l] += Delta Q_b,i * e_b,i(j, l), summed over the B matches.
+        """Eq 18: q[i, j, l] += Delta Q_b,i * e_b,i(j, l), averaged over the matches b whose
+        trace of (i, j, l) takes part (delta (B, 4), q (4, 729, 6, K) in place).
 
-        q (4, 729, 6, K) is updated in place; delta (B, 4).
-        """
-        used = self.tick >= 0
-        if not used.any() or not np.any(delta):
+        The mean, not the sum, over the batch: each match's update is the paper's, and
+        an entry eligible in n matches moves by the mean of their n updates, so the step
+        does not grow with the batch size (one match: exactly Eq 18)."""
+        if self.row.size == 0 or not np.any(delta):
             return
-        age = np.where(used, self.now - self.tick, 0)
-        factor = np.where(used, self.decay ** age.astype(np.float64), 0.0)  # (H,)
-        flats, contribs = [], []
-        for slot in np.flatnonzero(used):
-            entry = self.slots[slot]
-            assert entry is not None
-            b, i, j, w, idx = entry
-            if self.kind == "replacing":  # a later firing of the rule cleared this tick
-                alive = self.latest[b, i, j] == self.tick[slot]
-                b, i, j, w, idx = b[alive], i[alive], j[alive], w[alive], idx[alive]
-            contrib = w * factor[slot] * delta[b, i]
-            keep = contrib != 0.0
-            flats.append((i[keep] * N_RULES + j[keep]) * self.n_joint + idx[keep])
-            contribs.append(contrib[keep])
+        d = np.asarray(delta, dtype=np.float64).reshape(-1)[self.row]
+        sel = np.flatnonzero(d != 0.0)
+        if sel.size == 0:
+            return
+        row = self.row[sel]
+        age = (self.steps[row] - 1 - self.tick[sel]).astype(np.float64)
+        contrib = self.w[sel] * self.decay ** age * d[sel]
+        rows = self.batch * N_AGENTS
+        # one sum per (q entry, row), then the mean over the rows (= matches) per q entry
+        key, inv = np.unique(self.flat[sel] * rows + row, return_inverse=True)
+        per_key = np.bincount(inv, weights=contrib, minlength=key.size)
+        flat, first, count = np.unique(key // rows, return_index=True, return_counts=True)
         out = q.reshape(-1)
-        np.add.at(out, np.concatenate(flats), np.concatenate(contribs))
-
-
-def apply_baseline(q: np.ndarray, v: np.ndarray, traces: Traces, delta: np.ndarray) -> None:
-    """Advantage form, the state-value half: v_j += Delta_V e_j (Eq 18 on the rule traces,
-    `traces` built with n_joint 1) and the same shift of every q(j, ., .), so that
-    A = q - v is untouched and the greedy decision (V cancels in the argmax) too.
-    q (4, 729, 6, K), v (4, 729), delta (B, 4) = lr [r + gamma V(s') - V(s)]."""
-    dv = np.zeros_like(v)
-    traces.apply(dv, delta)
-    v += dv
-    q += dv[:, :, None, None]
-
-
-def apply_latest(q: np.ndarray, alpha_bar: np.ndarray, joint_idx: np.ndarray,
-                 delta: np.ndarray) -> None:
-    """q[i, j, l_bij] += delta[b, i] alpha_bar[b, i, j] over the fired rules of one decision
-    (no trace): the advantage form's -lr A(s_k, a_k) term, applied once to the decision
-    it belongs to. alpha_bar, joint_idx (B, 4, 729), delta (B, 4)."""
-    b, i, j = np.nonzero((alpha_bar > 0.0) & (delta[..., None] != 0.0))
-    if b.size == 0:
-        return
-    n_joint = q.shape[2] * q.shape[3]
-    flat = (i * N_RULES + j) * n_joint + joint_idx[b, i, j]
-    np.add.at(q.reshape(-1), flat, delta[b, i] * alpha_bar[b, i, j])
+        out[flat] += np.add.reduceat(per_key, first) / count
 
 
 @dataclass
@@ -277,10 +311,10 @@ class Decision:
 
     actions: np.ndarray
     """(B, 4) executed action numbers 1..6."""
-    alpha_bar: np.ndarray
-    """(B, 4, 729) normalised rule strengths."""
-    rule_actions: np.ndarray
-    """(B, 4, 729) own action chosen in each rule, 0-based (Eq 14)."""
+    fired: Fired
+    """The fired rules of the B x 4 decisions (rows match * 4 + agent)."""
+    entry_actions: np.ndarray
+    """(n,) own action chosen in each fired rule, 0-based (Eq 14), per entry of `fired`."""
     teammate_index: np.ndarray
     """(B, 4) teammate joint index of the predicted (most probable) teammates' actions."""
     value: np.ndarray
@@ -288,6 +322,16 @@ class Decision:
     greedy_actions: np.ndarray | None = None
     """(B, 4) the q-max greedy action numbers (q-max selection only), to tell an
     exploratory draw from a greedy one."""
+
+    @property
+    def alpha_bar(self) -> np.ndarray:
+        """(B, 4, 729) normalised rule strengths, dense (for readers of whole rows)."""
+        return self.fired.dense().reshape(*self.actions.shape, N_RULES)
+
+    @property
+    def rule_actions(self) -> np.ndarray:
+        """(B, 4, 729) own action of each fired rule, 0-based; -1 where the rule did not fire."""
+        return self.fired.dense(self.entry_actions, -1).reshape(*self.actions.shape, N_RULES)
 
 
 class FuzzyQ:
@@ -311,17 +355,10 @@ class FuzzyQ:
         self.mf_a, self.mf_b, self.mf_c = (np.asarray(v, dtype=np.float64) for v in (a, b, c))
         self.prune = float(prune)
         self.q = np.full((N_AGENTS, N_RULES, N_ACTIONS, self.k), float(initial_q))
-        # per-rule state values of the advantage form (TrainConfig.value_form); q holds
-        # v + A there, so everything that reads q (selection, sharing, export) is unchanged
-        self.v = np.zeros((N_AGENTS, N_RULES))
 
     @property
     def n_joint(self) -> int:
         return N_ACTIONS * self.k
-
-    def rule_value(self, alpha_bar: np.ndarray) -> np.ndarray:
-        """Advantage form: V(s) = sum_j alpha_bar_j v_j of every agent, (B, 4, 729) -> (B, 4)."""
-        return np.einsum("bij,ij->bi", alpha_bar, self.v)
 
     def strengths(self, s: np.ndarray) -> np.ndarray:
         """s (..., 6) -> alpha_bar (..., 729)."""
@@ -332,11 +369,27 @@ class FuzzyQ:
         return post[:, teammates_of(agent, self.m), :]
 
     def marginals(self, post: np.ndarray) -> np.ndarray:
-        """Eq 12-13 for every agent: post (B, 4, 6) -> qm (B, 4, 729, 6)."""
+        """Eq 12-13 for every agent and all 729 rules: post (B, 4, 6) -> qm (B, 4, 729, 6).
+        The dense form, for whole-table readers; decisions use `fired_marginals`."""
         out = np.empty((post.shape[0], N_AGENTS, N_RULES, N_ACTIONS))
         for i in range(N_AGENTS):
             w = teammate_weights(self.teammate_posteriors(post, i))
             out[:, i] = marginal_q(self.q[i], w)
+        return out
+
+    def fired_marginals(self, fired: Fired, post: np.ndarray) -> np.ndarray:
+        """Eq 12-13 over the fired rules only: post (B, 4, 6) -> q(s, a^1) per entry (n, 6)."""
+        out = np.empty((fired.row.size, N_ACTIONS))
+        agent, match = fired.agent, fired.row // N_AGENTS
+        for i in range(N_AGENTS):
+            sel = np.flatnonzero(agent == i)
+            sel = sel[np.argsort(fired.rule[sel], kind="stable")]  # a rule's q rows stay hot
+            w = teammate_weights(self.teammate_posteriors(post, i))  # (B, K)
+            # in chunks: the gathered (chunk, 6, K) rules stay in cache (4x faster at m = 3)
+            for c in range(0, sel.size, MARGINAL_CHUNK):
+                part = sel[c:c + MARGINAL_CHUNK]
+                q_rules = self.q[i][fired.rule[part]]  # (chunk, 6, K)
+                out[part] = np.matmul(q_rules, w[match[part], :, None])[..., 0]
         return out
 
     def predicted_index(self, post: np.ndarray) -> np.ndarray:
@@ -358,15 +411,17 @@ class FuzzyQ:
         each agent's action. Boltzmann per rule (Eq 14) unless `greedy`. `held` (B, 4)
         (q-max only): where > 0, that action number is played instead of the draw and, with
         next_value 'expected', the state's value is its aggregate q (the policy continues
-        with it: exploration hold, rollout.ExplorationHold)."""
-        alpha_bar = self.strengths(s)
-        qm = self.marginals(post)
-        probs = None  # per-rule Boltzmann (Eq 14): only Eq 26 selection draws from it
+        with it: exploration hold, rollout.ExplorationHold). Every sum over rules runs over
+        the fired rules only (the others have alpha_bar_j = 0)."""
         bsz = s.shape[0]
+        fired = Fired.from_dense(self.strengths(s))
+        alpha = fired.alpha
+        qm = self.fired_marginals(fired, post)  # Eq 12-13, (n, 6)
+        probs = None  # per-rule Boltzmann (Eq 14): only Eq 26 selection draws from it
         value = None
         greedy_actions = None
         if self.selection == "qmax":
-            agg = aggregate_q(alpha_bar, qm)  # (B, 4, 6)
+            agg = fired.row_sum(alpha[:, None] * qm).reshape(bsz, N_AGENTS, N_ACTIONS)
             greedy_choice = np.argmax(agg, axis=-1)
             greedy_actions = greedy_choice + 1
             if greedy:
@@ -374,7 +429,7 @@ class FuzzyQ:
             else:
                 assert rng is not None
                 p_agg = boltzmann(agg, temperature)
-                choice = sample_categorical(p_agg, rng.random((bsz, 4)))
+                choice = sample_categorical(p_agg, rng.random((bsz, N_AGENTS)))
                 if self.next_value == "expected":
                     value = qmax_expected_value(agg, p_agg)
             if held is not None:
@@ -383,34 +438,39 @@ class FuzzyQ:
                 if value is not None:
                     kept = np.take_along_axis(agg, choice[..., None], axis=-1)[..., 0]
                     value = np.where(forced, kept, value)
-            rule_actions = np.broadcast_to(choice[..., None], alpha_bar.shape).copy()
+            entry_actions = choice.reshape(-1)[fired.row]
             actions = choice + 1
         else:
             if held is not None and np.any(held > 0):
                 raise ValueError("an exploration hold needs q-max selection")
             if greedy:
-                rule_actions = np.argmax(qm, axis=-1)
+                entry_actions = np.argmax(qm, axis=-1)
             else:
                 assert rng is not None
                 probs = boltzmann(qm, temperature)
-                rule_actions = sample_categorical(probs, rng.random(alpha_bar.shape))
-            actions = nearest_action(inferred_action(alpha_bar, rule_actions + 1.0))  # Eq 15, 26
-        if value is None:
-            use_probs = probs if self.next_value == "expected" else None
-            value = state_value(alpha_bar, qm, use_probs)
-        return Decision(actions=actions.astype(np.int64), alpha_bar=alpha_bar,
-                        rule_actions=rule_actions.astype(np.int64),
+                entry_actions = sample_categorical(probs, rng.random(alpha.size))
+            a_bar = fired.row_sum(alpha * (entry_actions + 1.0))  # Eq 15
+            actions = nearest_action(a_bar).reshape(bsz, N_AGENTS)  # Eq 26
+        if value is None:  # Eq 1 (max per rule) or Eq 2-3 (expectation per rule)
+            per_rule = qm.max(axis=-1) if probs is None or self.next_value == "max" \
+                else (probs * qm).sum(axis=-1)
+            value = fired.row_sum(alpha * per_rule).reshape(bsz, N_AGENTS)
+        return Decision(actions=actions.astype(np.int64), fired=fired,
+                        entry_actions=entry_actions.astype(np.int64),
                         teammate_index=self.predicted_index(post), value=value,
                         greedy_actions=greedy_actions)
 
     def joint_indices(self, d: Decision, teammate_index: np.ndarray | None = None) -> np.ndarray:
-        """(B, 4, 729) joint index of the chosen joint action a_jl* of every rule."""
+        """(n,) joint index of the chosen joint action a_jl* of every fired rule."""
         mates = d.teammate_index if teammate_index is None else teammate_index
-        return d.rule_actions * self.k + mates[..., None]
+        return d.entry_actions * self.k + mates.reshape(-1)[d.fired.row]
 
-    def q_selected(self, joint_idx: np.ndarray) -> np.ndarray:
-        """(B, 4, 729) q_jl* of the given joint indices."""
-        flat = self.q.reshape(N_AGENTS, N_RULES, self.n_joint)
-        ag = np.arange(N_AGENTS)[None, :, None]
-        rules = np.arange(N_RULES)[None, None, :]
-        return flat[ag, rules, joint_idx]
+    def q_selected(self, fired: Fired, joint_idx: np.ndarray) -> np.ndarray:
+        """(n,) q_jl* of the given joint indices, per fired entry."""
+        flat = (fired.agent * N_RULES + fired.rule) * self.n_joint + joint_idx
+        return self.q.reshape(-1)[flat]
+
+    def q_value(self, d: Decision, joint_idx: np.ndarray) -> np.ndarray:
+        """Eq 16: Q = sum_j alpha_bar_j q_jl* of every decision, (B, 4)."""
+        qs = self.q_selected(d.fired, joint_idx)
+        return d.fired.row_sum(d.fired.alpha * qs).reshape(d.actions.shape)

@@ -415,11 +415,10 @@ class ParallelTrainer(Trainer):
     trials played by a WorkerPool, the master learner holding the merged tables."""
 
     def __init__(self, cfg: TrainConfig, out_dir: str | Path, pool: WorkerPool) -> None:
-        if cfg.value_form != "q" or cfg.probe_rate > 0.0:
+        if cfg.probe_rate > 0.0:
             pool.close()
-            raise ValueError("value_form = 'advantage' and probe_rate > 0 run in one process "
-                             "only: the workers do not exchange the rule values v or the "
-                             "probe statistics")
+            raise ValueError("probe_rate > 0 runs in one process only: the workers do not "
+                             "exchange the probe statistics")
         super().__init__(cfg, out_dir)
         self.pool = pool
         self.workers = pool.workers

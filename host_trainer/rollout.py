@@ -7,8 +7,16 @@ in each match in play, a decision tick: state variables from the C engine's batc
 feature entry point (Eq 20-25) on the noisy vision, PNN posteriors (Eq 8), fuzzy
 Q-learning selection (Eq 12-16, 26), the TD update of the transition that ends here
 (Eq 17-19) with the rewards of the interval (Eq 27-33) assigned by Eq 35, and the PNN
-samples of that transition. A match outside play makes no decision; the reward of
-its frames joins the pending transition, which closes at the next decision in play.
+samples of that transition.
+
+Credit is per match (docs/training.md "Credit"): every transition closes at the next
+decision tick of its match. If the match is still in play there, Eq 17 bootstraps on the
+value of the new state; if a goal fell in the interval, the goal ends the episode (the
+next-state value is 0) and the match's traces are cleared; if the match left play for
+another reason (foul, free ball, goal kick, half time), the transition ends with the
+reward accumulated up to that tick, bootstrapped on the state at the stoppage, and the
+match's traces are cleared too (no action links the stopped state to the restart). A
+match out of play makes no decision and its traces do not age.
 
 The ball the engine's batch entry points are given is the on-site step's own estimate
 (engine_c.BallFilters: the last sighting and the filtered velocity), not the truth.
@@ -23,15 +31,8 @@ import numpy as np
 from host_trainer.action_stats import ActionStats, ReturnTraces, credit_columns
 from host_trainer.assign import AssignWeights, active_player, assign_rewards, assignment_factors
 from host_trainer.config import TrainConfig
-from host_trainer.fql import (
-    N_RULES,
-    FuzzyQ,
-    Traces,
-    apply_baseline,
-    apply_latest,
-    q_value,
-    td_delta,
-)
+from host_trainer.credit import Credit
+from host_trainer.fql import FuzzyQ
 from host_trainer.pnn import PNN, joint_states, states_from_joint
 from host_trainer.rewards import IntervalTracker, RewardWeights, combine_terms, reward_terms
 from host_trainer.success import OWNER_US, EpisodeState
@@ -196,44 +197,6 @@ class ExplorationHold:
         self.left = np.where(decided, self.left, 0)
 
 
-class AdvantageUpdate:
-    """The advantage form's state within a trial (TrainConfig.value_form 'advantage'): the
-    rule traces of v (one entry per rule) beside the joint-action traces of A, and the
-    pending decision's strengths, joint indices and V(s) for its -A term."""
-
-    def __init__(self, cfg: TrainConfig, batch: int) -> None:
-        self.gamma = cfg.gamma
-        self.traces = Traces(batch, 1, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
-                             cfg.trace_kind)
-        self.no_index = np.zeros((batch, 4, N_RULES), dtype=np.int64)
-        self.alpha = np.zeros((batch, 4, N_RULES))
-        self.idx = np.zeros((batch, 4, N_RULES), dtype=np.int64)
-        self.v = np.zeros((batch, 4))
-
-    def close(self, fq: FuzzyQ, traces: Traces, alpha_now: np.ndarray, r_acc: np.ndarray,
-              q_prev: np.ndarray, closing: np.ndarray, lr: float, warming: bool) -> None:
-        """Delta_V = lr [r + gamma V(s') - V(s)] on the traces of v and of A (the
-        lambda-return's TD sum, Eq 17-19 with V for Q), and -lr A(s, a) once on the
-        closing decision's own rules. In the warm start only v is learned: the expert
-        q(j, expert) then equal v_j (A = 0), and the -1000 of the other actions would
-        make A(s, a) meaningless."""
-        v_now = fq.rule_value(alpha_now)
-        delta = np.where(closing, td_delta(r_acc, self.gamma, v_now, self.v, lr), 0.0)
-        apply_baseline(fq.q, fq.v, self.traces, delta)
-        if not warming:
-            traces.apply(fq.q, delta)
-            apply_latest(fq.q, self.alpha, self.idx,
-                         np.where(closing, -lr * (q_prev - self.v), 0.0))
-
-    def record(self, fq: FuzzyQ, alpha_bar: np.ndarray, idx: np.ndarray,
-               decided: np.ndarray) -> None:
-        """The decisions of this tick become the pending ones of their agents."""
-        self.traces.push(alpha_bar, self.no_index, decided)
-        self.v[:] = np.where(decided, fq.rule_value(alpha_bar), self.v)
-        self.alpha[:] = np.where(decided[..., None], alpha_bar, self.alpha)
-        self.idx[:] = np.where(decided[..., None], idx, self.idx)
-
-
 def _team_view(world_xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
     return world_xy * sign.reshape(-1, *([1] * (world_xy.ndim - 1)))
 
@@ -262,9 +225,7 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     balls = BallFilters(engine, b)  # type: ignore[arg-type]
     tracker = IntervalTracker(b)
     episodes = EpisodeState(b)
-    traces = Traces(b, fq.n_joint, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff,
-                    cfg.trace_kind)
-    advantage = AdvantageUpdate(cfg, b) if cfg.value_form == "advantage" else None
+    credit = Credit(fq, b, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff, cfg.trace_kind)
     returns = (ReturnTraces(b, cfg.action_stats_gamma)
                if learner.action_stats is not None and not learner.warming else None)
     stats = TrialStats(matches=b)
@@ -272,12 +233,6 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     actions = np.zeros((b, 5), dtype=np.int64)
     prev = np.zeros((b, 5, 2), dtype=np.int64)
     stuck = np.zeros((b, 5, 5), dtype=np.int32)  # the engine's stuck detectors (csrc/batch.h)
-    pending = np.zeros((b, 4), dtype=bool)
-    r_acc = np.zeros((b, 4))
-    q_prev = np.zeros((b, 4))
-    x_prev = np.zeros((b, 4, 24))
-    a_prev = np.zeros((b, 4), dtype=np.int64)
-    t_prev = np.zeros((b, 4), dtype=np.int64)  # decision tick index of x_prev
     last_active = np.zeros(b, dtype=np.int64)
     frames = cfg.frames_per_trial
     k = cfg.decision_frames
@@ -303,12 +258,14 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         r = assign_rewards(r_team, r_own, delta_k)
         if returns is not None:
             returns.reward(r_team)
-        r_acc[:] += np.where(pending, r, 0.0)
         stats.reward_terms = [total + float(v) for total, v in
-                              zip(stats.reward_terms, terms[:, pending].sum(axis=1), strict=True)]
+                              zip(stats.reward_terms, terms[:, credit.pending].sum(axis=1),
+                                  strict=True)]
+        credit.reward(r)
         for a in range(6):
             stats.successes[a] += int((success & (episodes.action == a + 1)).sum())
         playing = np.asarray(frame0.game_state) == STATE_PLAY  # type: ignore[attr-defined]
+        goal = (ev.goals_for + ev.goals_against) > 0  # (B,) a goal fell in the interval
         decided = np.broadcast_to(playing[:, None] & (not final), (b, 4))
         s = engine.batch_features(*seen_ball, frame0.ours,  # type: ignore[attr-defined]
                                   frame0.theirs)  # type: ignore[attr-defined]
@@ -323,30 +280,19 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
             forced = np.where(probed, pick, 0 if forced is None else forced)
         d = fq.decide(s, post, temperature, rng, held=forced)
         hold.update(d.actions, d.greedy_actions, decided, probed)
-        closing = pending & (decided | final)
-        if advantage is not None:
-            advantage.close(fq, traces, d.alpha_bar, r_acc, q_prev, closing, lr,
-                            learner.warming)
-        else:
-            # Eq 17 with V(s_t+1) of this tick, then Eq 18 on the traces of the past ticks
-            delta = np.where(closing, td_delta(r_acc, cfg.gamma, d.value, q_prev, lr), 0.0)
-            traces.apply(fq.q, delta)
+        closed = credit.close(d.value, goal, playing, lr)  # Eq 17-18 (host_trainer/credit.py)
+        closing = closed.mask
         if closing.any() and learner.learns_pnn:
-            pnn.record_rewards(a_prev[closing], r_acc[closing])
+            pnn.record_rewards(closed.action[closing], closed.reward[closing])  # Eq 10
             # every closing transition feeds Eq 10; only every pnn_add_stride-th decision
-            # tick (of the transition's decision, t_prev) offers its sample
-            offer = pnn_offered(closing, t_prev, cfg.pnn_add_stride)
-            stats.pnn_added += pnn.add(x_prev[offer], a_prev[offer], np.nonzero(offer)[1],
-                                       r_acc[offer], cfg.pnn_add_threshold)
-        if closing.any():
-            stats.reward_sum += float(r_acc[closing].sum())
-        pending[:] &= ~closing
-        r_acc[:] = np.where(closing, 0.0, r_acc)
+            # tick (of the transition's decision) offers its sample
+            offer = pnn_offered(closing, closed.tick, cfg.pnn_add_stride)
+            stats.pnn_added += pnn.add(closed.x[offer], closed.action[offer],
+                                       np.nonzero(offer)[1], closed.reward[offer],
+                                       cfg.pnn_add_threshold)
+        stats.reward_sum += float(closed.reward.sum())
         if final:
             return
-        traces.advance()
-        if advantage is not None:
-            advantage.traces.advance()
         if returns is not None:
             returns.advance()
         if decided.any() and learner.learns_pnn:  # no predictor, nothing to track or count
@@ -361,18 +307,10 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
             predicted = cfg.joint_action_source == "predicted" and learner.learns_pnn
             mates = None if predicted else fq.actual_index(d.actions)
             idx = fq.joint_indices(d, mates)
-            q_now = q_value(d.alpha_bar, fq.q_selected(idx))  # Eq 16
-            traces.push(d.alpha_bar, idx, decided)
-            q_prev[:] = np.where(decided, q_now, q_prev)
-            if advantage is not None:
-                advantage.record(fq, d.alpha_bar, idx, decided)
+            credit.open(d, idx, decided, x, t)
             if returns is not None:
                 returns.decide(d.alpha_bar, credit_columns(decided, was_held, probed,
                                                            d.actions))
-            x_prev[:] = np.where(decided[..., None], x, x_prev)
-            a_prev[:] = np.where(decided, d.actions, a_prev)
-            t_prev[:] = np.where(decided, t, t_prev)
-            pending[:] |= decided
             stats.decisions += int(decided.sum())
         started = episodes.begin(d.actions, decided, ball[:, 0], tracker.owner)
         episodes.stop(~decided)

@@ -143,8 +143,6 @@ class Trainer:
 
     def arrays(self) -> dict[str, np.ndarray]:
         out = {"q": self.learner.fq.q, **self.learner.pnn.state_arrays()}
-        if self.cfg.value_form == "advantage":
-            out["v"] = self.learner.fq.v
         if self.learner.action_stats is not None:
             out.update(self.learner.action_stats.arrays())
         if self.selfplay_tables is not None:  # the self-play snapshot, as table bytes
@@ -172,10 +170,6 @@ class Trainer:
             raise ValueError(f"checkpoint q has shape {arrays['q'].shape}, "
                              f"expected {self.learner.fq.q.shape}")
         self.learner.fq.q[:] = arrays["q"]
-        if self.cfg.value_form == "advantage":
-            if arrays.get("v") is None or arrays["v"].shape != self.learner.fq.v.shape:
-                raise ValueError("checkpoint of an advantage-form run without its rule values v")
-            self.learner.fq.v[:] = arrays["v"]
         self.learner.pnn.load_arrays(arrays)
         if self.learner.action_stats is not None:  # a checkpoint without them starts empty
             self.learner.action_stats = ActionStats.from_arrays(arrays) or ActionStats.empty()
@@ -206,8 +200,6 @@ class Trainer:
         self.period_trials += 1
         if sharing_due(self.trial, cfg.sharing_period):
             share_q(self.learner.fq.q)  # Eq 34
-            if cfg.value_form == "advantage":
-                share_q(self.learner.fq.v)  # the rule values too: q = v + A stays consistent
         if cfg.warm_start_trials and self.trial == cfg.warm_start_trials:
             self.learner.release_warm_start()
         if cfg.pnn_relabel_period and self.trial % cfg.pnn_relabel_period == 0:

@@ -127,10 +127,20 @@ def test_eq17_td_delta_hand_case() -> None:
         0.1 * (1.0 + 1.8 - 0.5))
 
 
-def _one_rule(rule: int, strength: float = 1.0) -> np.ndarray:
-    bar = np.zeros((1, 4, 729))
-    bar[0, 0, rule] = strength
-    return bar
+def _one_rule(rule: int, strength: float = 1.0, batch: int = 1,
+              agent: int = 0) -> fql.Fired:
+    """Every row fires rule 0 with strength 1 except `agent` of every match, which fires
+    `rule` with `strength` (a row always fires something)."""
+    bar = np.zeros((batch, 4, 729))
+    bar[:, :, 0] = 1.0
+    bar[:, agent, 0] = 0.0
+    bar[:, agent, rule] = strength
+    return fql.Fired.from_dense(bar)
+
+
+def _idx(fired: fql.Fired, row_rule_to_idx: dict[tuple[int, int], int]) -> np.ndarray:
+    return np.array([row_rule_to_idx.get((int(r), int(j)), 0)
+                     for r, j in zip(fired.row, fired.rule, strict=True)], dtype=np.int64)
 
 
 @pytest.mark.parametrize("kind", ["accumulating", "replacing"])
@@ -139,13 +149,13 @@ def test_eq18_19_traces_hand_case(kind: str) -> None:
     tr = fql.Traces(1, 6, gamma, lam, 1e-6, kind)
     q = np.zeros((4, 729, 6, 1))
     decided = np.array([[True, False, False, False]])
-    idx = np.zeros((1, 4, 729), dtype=np.int64)
-    idx[0, 0, 5] = 2
-    tr.push(_one_rule(5, 0.5), idx, decided)  # tick 0: e(5, 2) = 0.5
-    tr.advance()
-    tr.push(_one_rule(5, 0.5), idx, decided)  # tick 1: same rule, same action again
+    fired = _one_rule(5, 0.5)
+    idx = _idx(fired, {(0, 5): 2})
+    tr.push(fired, idx, decided)  # decision 0: e(5, 2) = 0.5
+    tr.push(fired, idx, decided)  # decision 1: same rule, same action again
     tr.apply(q, np.array([[1.0, 9.0, 9.0, 9.0]]))
-    expected = 0.4 * 0.5 + 0.5 if kind == "accumulating" else 0.5  # Eq 19 / replacing
+    # the latest decision has age 0, the one before age 1
+    expected = 0.5 + 0.4 * 0.5 if kind == "accumulating" else 0.5  # Eq 19 / replacing
     assert q[0, 5, 2, 0] == pytest.approx(expected)  # Eq 18: Delta Q * e
     assert np.count_nonzero(q) == 1  # agents that did not decide get nothing
 
@@ -154,10 +164,68 @@ def test_traces_lambda_zero_is_plain_eq18() -> None:
     tr = fql.Traces(1, 6, 0.9, 0.0, 0.01, "accumulating")
     assert tr.horizon == 1
     q = np.zeros((4, 729, 6, 1))
-    idx = np.ones((1, 4, 729), dtype=np.int64)
-    tr.push(_one_rule(9, 0.3), idx, np.ones((1, 4), dtype=bool))
-    tr.apply(q, np.full((1, 4), 2.0))
+    fired = _one_rule(9, 0.3)
+    tr.push(fired, np.ones(fired.row.size, dtype=np.int64), np.ones((1, 4), dtype=bool))
+    delta = np.zeros((1, 4))
+    delta[0, 0] = 2.0
+    tr.apply(q, delta)
     assert q[0, 9, 1, 0] == pytest.approx(0.6)  # Delta Q * alpha_bar_j * 1
+    assert np.count_nonzero(q) == 1
+
+
+def test_traces_age_by_the_rows_own_decisions_only() -> None:
+    """Match 0 decides at every tick, match 1 only at the first (then out of play for 30
+    ticks): match 1's trace keeps its full weight and is not evicted by match 0's
+    decisions, though 30 ticks exceed the horizon."""
+    gamma, lam = 0.9, 0.5
+    tr = fql.Traces(2, 6, gamma, lam, 0.05, "replacing")
+    assert tr.horizon < 30
+    fired = _one_rule(7, 0.5, batch=2)
+    idx = _idx(fired, {(0, 7): 3, (4, 7): 3})
+    both = np.array([[True] * 4, [True] * 4])
+    only0 = np.array([[True] * 4, [False] * 4])
+    tr.push(fired, idx, both)
+    for _ in range(30):
+        tr.push(fired, idx, only0)
+    q = np.zeros((4, 729, 6, 1))
+    delta = np.zeros((2, 4))
+    delta[1, 0] = 1.0  # only match 1's agent 0 closes a transition
+    tr.apply(q, delta)
+    assert q[0, 7, 3, 0] == pytest.approx(0.5)  # age 0 in match 1: e = alpha_bar
+    assert np.count_nonzero(q) == 1
+
+
+def test_traces_end_clears_one_match_only() -> None:
+    tr = fql.Traces(2, 6, 0.9, 0.5, 0.01, "accumulating")
+    fired = _one_rule(7, 0.5, batch=2)
+    idx = np.zeros(fired.row.size, dtype=np.int64)
+    tr.push(fired, idx, np.ones((2, 4), dtype=bool))
+    tr.end(np.array([True, False]))
+    q = np.zeros((4, 729, 6, 1))
+    tr.apply(q, np.ones((2, 4)))
+    # match 0's traces are gone: only match 1's (mean over the one match taking part)
+    assert q[0, 7, 0, 0] == pytest.approx(0.5)
+    assert q[1, 0, 0, 0] == pytest.approx(1.0)
+
+
+def test_eq18_batch_mean_not_sum() -> None:
+    """Two matches whose agent 0 fired rule 7 with the same joint action: the entry moves
+    by the mean of the two matches' updates; an entry eligible in one match only moves by
+    that match's update, as with a batch of one."""
+    tr = fql.Traces(2, 6, 0.9, 0.5, 0.01, "replacing")
+    bar = np.zeros((2, 4, 729))
+    bar[:, :, 0] = 1.0
+    bar[:, 0, 0] = 0.0
+    bar[0, 0, 7], bar[1, 0, 7] = 0.5, 0.25
+    bar[1, 0, 8] = 0.75  # match 1 also fires rule 8
+    fired = fql.Fired.from_dense(bar)
+    tr.push(fired, np.zeros(fired.row.size, dtype=np.int64), np.ones((2, 4), dtype=bool))
+    q = np.zeros((4, 729, 6, 1))
+    delta = np.zeros((2, 4))
+    delta[0, 0], delta[1, 0] = 2.0, -1.0
+    tr.apply(q, delta)
+    assert q[0, 7, 0, 0] == pytest.approx((0.5 * 2.0 + 0.25 * -1.0) / 2)
+    assert q[0, 8, 0, 0] == pytest.approx(0.75 * -1.0)
 
 
 def test_fuzzyq_joint_index_layout_matches_engine() -> None:
@@ -176,6 +244,7 @@ def test_fuzzyq_greedy_decision_follows_q() -> None:
     d = f.decide(s, post, 1.0, None, greedy=True)
     # Eq 15: alpha_bar_0 = 0.694 -> 0.694*5 + 0.306*1 = 3.78 -> Eq 26 gives 4
     assert d.alpha_bar[0, 0, 0] == pytest.approx(0.6942, abs=1e-4)
+    assert np.allclose(d.fired.dense().reshape(1, 4, 729), f.strengths(s))
     assert (d.actions == 4).all()
     fq = fql.FuzzyQ(n_joint_teammates=1, selection="qmax", memberships=MF)
     fq.q[:] = f.q
@@ -290,7 +359,8 @@ def test_qmax_decide_with_held_actions() -> None:
     forced = held > 0
     assert np.array_equal(d.actions[forced], held[forced])
     assert np.array_equal(d.actions[~forced], free.actions[~forced])  # same draws elsewhere
-    assert np.all(d.rule_actions[forced] == (held[forced] - 1)[:, None])
+    fired_rules = d.alpha_bar[forced] > 0
+    assert np.all((d.rule_actions[forced] == (held[forced] - 1)[:, None])[fired_rules])
     kept = np.take_along_axis(agg, (held - 1).clip(0)[..., None], axis=-1)[..., 0]
     assert np.allclose(d.value[forced], kept[forced])
     assert np.allclose(d.value[~forced], free.value[~forced])

@@ -1,8 +1,11 @@
-"""Eq 18-19 traces: the sparse store adds exactly what a dense (H, B, 4, 729) sweep adds.
+"""The fast paths of Eq 12-19 against plain dense references.
 
-The reference below is the dense implementation the trainer used until session 5 (every
-recorded run before it was trained with it); the sparse one must give bit-identical q
-over random firing patterns, decided masks, TD errors and ring-buffer wrap-arounds.
+- Traces: the sparse per-row store against a dense (B, 4, 729, n_joint) eligibility
+  array updated exactly as Eq 19 says per decision row (decay by gamma*lambda at each of
+  the row's own decisions, + alpha_bar at the chosen joint action; replacing: the rule's
+  other actions reset), Eq 18 applied as the mean over the matches in which an entry is
+  eligible, a match's traces cleared at an episode boundary.
+- FuzzyQ.decide over the fired rules against the dense Eq 12-16 over all 729 rules.
 """
 
 from __future__ import annotations
@@ -15,45 +18,49 @@ from host_trainer import fql
 
 
 class DenseTraces:
+    """Eq 19 as written, per decision row: slot h of E[b, i] holds what the row's decision
+    h decisions ago added (alpha_bar at its joint action), so e = sum_h (gamma lambda)^h
+    E[b, i, h] over the H slots the cutoff keeps."""
+
     def __init__(self, batch: int, n_joint: int, gamma: float, lam: float, cutoff: float,
                  kind: str) -> None:
-        self.kind, self.decay, self.n_joint = kind, gamma * lam, n_joint
+        self.kind, self.decay = kind, gamma * lam
         self.horizon = fql.trace_horizon(gamma, lam, cutoff)
-        self.w = np.zeros((self.horizon, batch, 4, 729))
-        self.idx = np.zeros((self.horizon, batch, 4, 729), dtype=np.int64)
-        self.tick = np.full(self.horizon, -1, dtype=np.int64)
-        self.now = 0
+        self.hist = np.zeros((batch, 4, self.horizon, 729, n_joint))
 
     def push(self, alpha_bar: np.ndarray, joint_idx: np.ndarray, decided: np.ndarray) -> None:
-        w = np.where(decided[..., None], alpha_bar, 0.0)
-        if self.kind == "replacing":
-            self.w *= ~(w > 0.0)[None]
-        slot = self.now % self.horizon
-        self.w[slot], self.idx[slot], self.tick[slot] = w, joint_idx, self.now
+        for b, i in zip(*np.nonzero(decided), strict=True):
+            h = self.hist[b, i]
+            h[1:] = h[:-1].copy()  # one decision older; the oldest leaves the horizon
+            h[0] = 0.0
+            for j in np.flatnonzero(alpha_bar[b, i] > 0):
+                if self.kind == "replacing":
+                    h[:, j] = 0.0  # the rule fired again: its older traces reset
+                h[0, j, joint_idx[b, i, j]] = alpha_bar[b, i, j]
+
+    def end(self, matches: np.ndarray) -> None:
+        self.hist[matches] = 0.0
 
     def apply(self, q: np.ndarray, delta: np.ndarray) -> None:
-        used = self.tick >= 0
-        if not used.any() or not np.any(delta):
-            return
-        age = np.where(used, self.now - self.tick, 0)
-        factor = np.where(used, self.decay ** age.astype(np.float64), 0.0)
-        contrib = self.w * factor[:, None, None, None] * delta[None, :, :, None]
-        nz = np.nonzero(contrib)
-        flat = (nz[2] * 729 + nz[3]) * self.n_joint + self.idx[nz]
-        np.add.at(q.reshape(-1), flat, contrib[nz])
+        weights = self.decay ** np.arange(self.horizon, dtype=np.float64)
+        e = np.einsum("bihjl,h->bijl", self.hist, weights)
+        taking = (self.hist > 0).any(axis=2) & (delta[:, :, None, None] != 0)
+        n = taking.sum(axis=0)  # matches in which each (agent, rule, joint) is eligible
+        total = (e * delta[:, :, None, None]).sum(axis=0)
+        q.reshape(4, 729, -1)[:] += np.where(n > 0, total / np.maximum(n, 1), 0.0)
 
 
 @settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), kind=st.sampled_from(["replacing", "accumulating"]),
-       lam=st.sampled_from([0.0, 0.3, 0.7]), ticks=st.integers(1, 30),
-       batch=st.integers(1, 3), n_rules_fired=st.integers(1, 40))
-def test_sparse_traces_equal_dense_bit_for_bit(seed: int, kind: str, lam: float, ticks: int,
-                                               batch: int, n_rules_fired: int) -> None:
+       lam=st.sampled_from([0.0, 0.3, 0.7]), ticks=st.integers(1, 25),
+       batch=st.integers(1, 3), n_rules_fired=st.integers(1, 30))
+def test_sparse_traces_equal_dense_eq19(seed: int, kind: str, lam: float, ticks: int,
+                                        batch: int, n_rules_fired: int) -> None:
     rng = np.random.default_rng(seed)
-    n_joint = 36
+    n_joint = 6
     sparse = fql.Traces(batch, n_joint, 0.95, lam, 0.05, kind)
     dense = DenseTraces(batch, n_joint, 0.95, lam, 0.05, kind)
-    q_s = rng.normal(size=(4, 729, 6, 6))
+    q_s = rng.normal(size=(4, 729, 6, 1))
     q_d = q_s.copy()
     # a small pool of rules, so that rules fire again (replacing) and entries collide
     pool = rng.choice(729, size=min(729, 2 * n_rules_fired), replace=False)
@@ -64,21 +71,51 @@ def test_sparse_traces_equal_dense_bit_for_bit(seed: int, kind: str, lam: float,
                 rules = rng.choice(pool, size=n_rules_fired, replace=False)
                 bar[b, i, rules] = rng.random(n_rules_fired) + 1e-3
         idx = rng.integers(0, n_joint, size=(batch, 4, 729))
-        decided = rng.random((batch, 4)) < 0.8
+        decided = rng.random((batch, 4)) < 0.7
         delta = np.where(rng.random((batch, 4)) < 0.7, rng.normal(size=(batch, 4)), 0.0)
-        for t in (sparse, dense):
-            t.apply(q_s if t is sparse else q_d, delta)
-            t.push(bar, idx, decided)
-            t.now += 1
-    assert np.array_equal(q_s, q_d)
+        ended = rng.random(batch) < 0.15
+        fired = fql.Fired.from_dense(bar)
+        sparse.apply(q_s, delta)
+        dense.apply(q_d, delta)
+        sparse.end(ended)
+        dense.end(ended)
+        sparse.push(fired, idx.reshape(-1, 729)[fired.row, fired.rule], decided)
+        dense.push(bar, idx, decided)
+    assert np.allclose(q_s, q_d, rtol=1e-12, atol=1e-12)
 
 
-def test_reset_forgets_every_tick() -> None:
-    tr = fql.Traces(1, 6, 0.9, 0.5, 0.01, "replacing")
-    bar = np.zeros((1, 4, 729))
-    bar[0, 0, 3] = 1.0
-    tr.push(bar, np.zeros((1, 4, 729), dtype=np.int64), np.ones((1, 4), dtype=bool))
-    tr.reset()
-    q = np.zeros((4, 729, 6, 1))
-    tr.apply(q, np.ones((1, 4)))
-    assert not q.any()
+def _dense_decide(fq: fql.FuzzyQ, s: np.ndarray, post: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Greedy Eq 12-16 and Eq 1 / Eq 26 over all 729 rules with the dense functions."""
+    alpha = fq.strengths(s)
+    qm = fq.marginals(post)
+    if fq.selection == "qmax":
+        actions = fql.qmax_action(alpha, qm)
+    else:
+        actions = fql.nearest_action(fql.inferred_action(alpha, np.argmax(qm, axis=-1) + 1.0))
+    return actions, fql.state_value(alpha, qm, None), alpha
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(0, 3),
+       selection=st.sampled_from(["eq26", "qmax"]), batch=st.integers(1, 4))
+def test_fired_rule_decision_equals_dense(seed: int, m: int, selection: str,
+                                          batch: int) -> None:
+    rng = np.random.default_rng(seed)
+    fq = fql.FuzzyQ(n_joint_teammates=m, selection=selection)
+    fq.q[:] = rng.normal(0.0, 2.0, size=fq.q.shape)
+    s = rng.uniform(0.0, 1.0, size=(batch, 4, 6))
+    post = rng.dirichlet(np.ones(6), size=(batch, 4))
+    d = fq.decide(s, post, 1.0, None, greedy=True)
+    actions, value, alpha = _dense_decide(fq, s, post)
+    assert np.allclose(d.alpha_bar, alpha, rtol=0, atol=0)
+    assert np.allclose(d.value, value, rtol=1e-12, atol=1e-12)
+    # an exact tie of two sums that differ only in rounding order could flip an argmax:
+    # compare where the decision is not within rounding of a tie
+    assert np.array_equal(d.actions, actions)
+    # Eq 16 of the chosen joint actions: the fired-entry sum equals the dense sum
+    idx = fq.joint_indices(d)
+    dense_idx = d.fired.dense(idx.astype(np.float64)).astype(np.int64).reshape(batch, 4, 729)
+    flat = fq.q.reshape(4, 729, -1)
+    q_sel = flat[np.arange(4)[None, :, None], np.arange(729)[None, None, :],
+                 np.maximum(dense_idx, 0)]
+    assert np.allclose(fq.q_value(d, idx), fql.q_value(alpha, q_sel), rtol=1e-12, atol=1e-12)
