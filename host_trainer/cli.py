@@ -266,11 +266,13 @@ def _bench_skills(args: argparse.Namespace) -> int:
 # --- bench train (host_trainer/bench.py) ---------------------------------------------------
 
 def _register_bench_train(bench: Any) -> None:
-    b = bench.add_parser("train", help="training throughput (decision steps/s), 1 vs 2 workers")
+    b = bench.add_parser("train", help="training throughput (decision steps/s, match "
+                         "frames/s), 1 vs 2 workers, m = 3 and m = 1")
     b.add_argument("--json", action="store_true", help="print one JSON object only")
     b.add_argument("--quick", action="store_true", help="one short block (a smoke run)")
     b.add_argument("--blocks", type=int, default=3, help="timed blocks per worker count")
-    b.add_argument("--matches", type=int, default=None, help="batch size (default 16)")
+    b.add_argument("--matches", type=int, default=None,
+                   help="matches per trial, split over the workers (default 256)")
     b.add_argument("--record", metavar="DIR", help="also write DIR/train.json and DIR/train.md")
     b.set_defaults(func=_bench_train)
 
