@@ -137,30 +137,47 @@ class AttemptTracker:
         self.icp_loose = np.zeros(shape, dtype=bool)  # nobody held the ball at its start
         self.owner = np.full(self.batch, OWNER_NOBODY, dtype=np.int64)
         self.prev_ball: np.ndarray | None = None
-        self.attempts = np.zeros(7, dtype=np.int64)  # resolved attempts per action
-        self.successes = np.zeros(7, dtype=np.int64)
-        self.discarded = np.zeros(7, dtype=np.int64)
+        # per match and action index: resolved attempts, successes, discarded attempts
+        self.match_attempts = np.zeros((self.batch, 7), dtype=np.int64)
+        self.match_successes = np.zeros((self.batch, 7), dtype=np.int64)
+        self.match_discarded = np.zeros((self.batch, 7), dtype=np.int64)
 
     # --- bookkeeping -------------------------------------------------------------------
+
+    @property
+    def attempts(self) -> np.ndarray:
+        """Resolved attempts per action index 0..6, summed over the matches."""
+        return self.match_attempts.sum(axis=0)
+
+    @property
+    def successes(self) -> np.ndarray:
+        return self.match_successes.sum(axis=0)
+
+    @property
+    def discarded(self) -> np.ndarray:
+        return self.match_discarded.sum(axis=0)
 
     def _ball_end(self, mask: np.ndarray, outcome: str) -> None:
         """Resolve the open shoot/pass/clear attempts in `mask` (B, 4)."""
         mask = mask & (self.kind > 0)
-        self._count(self.kind[mask], outcome)
-        self.kind[mask] = 0
+        if mask.any():
+            self._count(np.nonzero(mask)[0], self.kind[mask], outcome)
+            self.kind[mask] = 0
 
     def _icp_end(self, mask: np.ndarray, outcome: str) -> None:
         mask = mask & self.icp
-        self._count(np.full(int(mask.sum()), INTERCEPT), outcome)
-        self.icp[mask] = False
+        if mask.any():
+            rows = np.nonzero(mask)[0]
+            self._count(rows, np.full(rows.size, INTERCEPT), outcome)
+            self.icp[mask] = False
 
-    def _count(self, kinds: np.ndarray, outcome: str) -> None:
+    def _count(self, rows: np.ndarray, kinds: np.ndarray, outcome: str) -> None:
         if outcome == "discard":
-            np.add.at(self.discarded, kinds, 1)
+            np.add.at(self.match_discarded, (rows, kinds), 1)
             return
-        np.add.at(self.attempts, kinds, 1)
+        np.add.at(self.match_attempts, (rows, kinds), 1)
         if outcome == "success":
-            np.add.at(self.successes, kinds, 1)
+            np.add.at(self.match_successes, (rows, kinds), 1)
 
     # --- one frame ---------------------------------------------------------------------
 

@@ -124,6 +124,8 @@ def _register_export_eval(commands: Any) -> None:
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--seconds", type=float, default=None,
                     help="match seconds (default: the full 2 x 5 min)")
+    ev.add_argument("--workers", type=int, default=0,
+                    help="processes for the matches (0 = every core; the result is the same)")
     ev.add_argument("--json", action="store_true", help="print one JSON object")
     ev.add_argument("--quantize-report", metavar="FILE.json",
                     help="also write the float-vs-fixed decision report of these matches")

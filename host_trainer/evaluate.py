@@ -51,14 +51,8 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import (
-    TABLES_PREFIX,
-    DecisionLog,
-    EngineTeam,
-    decided_pairs,
-    expert_tables,
-    opponent_team,
-)
+from host_trainer.engine_team import TABLES_PREFIX, DecisionLog, decided_pairs, expert_tables
+from host_trainer.match_pool import OpponentNumbers, mean_ci95, merge, plan, play_plan
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
 SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}  # = attempts.SKILLS
@@ -118,82 +112,69 @@ class OpponentRun:
     recording: Any = None
 
 
-def _team_view(xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
-    return xy * sign.reshape(-1, *([1] * (xy.ndim - 1)))
-
-
-def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
-                    seconds: float | None = None, record: bool = False) -> OpponentRun:
-    """Play `matches` matches of the engine team against `opponent` (see the module doc)."""
-    from host_trainer.attempts import AttemptTracker, FrameEvidence
-    from sim.config import SimConfig, VisionConfig
-    from sim.drive import DriveLimits
-    from sim.match import Recording, derive_seeds
-    from sim.stats import MatchStats
-    from sim.team import last_actions
-    from sim.vision import VisionModel
-    from sim.world import World
+def _check_run(matches: int, seconds: float | None) -> float:
+    from sim.config import SimConfig
 
     if isinstance(matches, bool) or not isinstance(matches, int) or not 1 <= matches <= 4096:
         raise ValueError(f"matches must be an integer 1..4096, got {matches!r}")
-    config = SimConfig()
+    full = 2.0 * SimConfig().half_seconds
     if seconds is None:
-        seconds = 2.0 * config.half_seconds
-    if not (np.isfinite(seconds) and 0 < seconds <= 2.0 * config.half_seconds):
-        raise ValueError(f"seconds must be in (0, {2.0 * config.half_seconds:g}], got {seconds}")
-    world_seed, vision_seed, home_seed, away_seed = derive_seeds(seed)
-    b = matches
-    world = World(config, b, world_seed)
-    eyes = VisionModel(VisionConfig(), b, vision_seed)
-    home = EngineTeam(tables, name="engine", record_decisions=True)
-    away = opponent_team(opponent, DriveLimits.from_config(config), config.fps)
-    home.reset(b, home_seed)
-    away.reset(b, away_seed)
-    stats = MatchStats(b)
-    attempts = AttemptTracker(b, config.fps)
-    recording = Recording(config.fps, home.name, away.name) if record else None
+        seconds = full
+    if not (np.isfinite(seconds) and 0 < seconds <= full):
+        raise ValueError(f"seconds must be in (0, {full:g}], got {seconds}")
+    return float(seconds)
 
-    frames = int(round(seconds * config.fps))
-    for _ in range(frames):
-        frame0, frame1 = eyes.observe(world)
-        commands = np.stack((home.act(frame0), away.act(frame1)), axis=1)
-        in_play = np.asarray(frame0.game_state) == 1
-        active = ~np.asarray(world.finished, dtype=bool)
-        info = world.step(commands)
-        sign = world.team_sign(0)
-        ball_team = _team_view(world.ball_pos, sign)
-        ball_x = world.ball_pos[:, 0]
-        stats.update(np.asarray(info.ball_touch),
-                     np.stack((world.team_sign(0) * ball_x, world.team_sign(1) * ball_x), axis=1),
-                     np.asarray(info.situation_started, dtype=bool), active)
-        attempts.update(FrameEvidence(
-            touch=np.asarray(info.ball_touch, dtype=bool), goals=np.asarray(info.goals),
-            stoppage=np.asarray(info.situation_started, dtype=bool), ball=ball_team,
-            ball_vel=_team_view(world.ball_vel, sign),
-            ours=_team_view(world.robots[:, 0, :, :2], sign),
-            actions=np.asarray(home.last_actions[:, 1:5]), in_play=in_play, live=active))
-        if recording is not None:
-            recording.add(world, np.stack((last_actions(home, b)[0], last_actions(away, b)[0])))
-        if np.all(world.finished):
-            break
-    attempts.finish()
 
-    score = np.asarray(world.score)
-    held = int(stats.possession_frames.sum())
-    metrics: dict[str, Any] = {
+def opponent_metrics(tables: bytes, n: OpponentNumbers) -> dict[str, Any]:
+    """The JSON metrics of one opponent (module docstring) from its matches' numbers."""
+    from host_trainer.attempts import SKILLS
+
+    score = n.score
+    b = score.shape[0]
+    diff = score[:, 0] - score[:, 1]
+    held = int(n.possession_frames.sum())
+    att, suc, dis = n.attempts["attempts"], n.attempts["successes"], n.attempts["discarded"]
+    return {
         "goals_for": int(score[:, 0].sum()), "goals_against": int(score[:, 1].sum()),
-        "goal_diff_per_match": float((score[:, 0] - score[:, 1]).sum() / b),
+        "goal_diff_per_match": float(diff.sum() / b),
+        "goal_diff_ci95": mean_ci95(diff),
         "win_rate": float((score[:, 0] > score[:, 1]).sum() / b),
-        "possession": float(stats.possession_frames[:, 0].sum() / held) if held else 0.5,
-        "ball_in_opponent_half": float(stats.attack_half_frames[:, 0].sum()
-                                       / max(int(stats.frames_per_match.sum()), 1)),
-        "prediction_accuracy": prediction_accuracy(tables, home.log),
-        "success": attempts.rates(),
-        "attempts": attempts.counts("attempts"),
-        "attempts_discarded": attempts.counts("discarded"),
-        "decisions": len(home.log),
+        "possession": float(n.possession_frames[:, 0].sum() / held) if held else 0.5,
+        "ball_in_opponent_half": float(n.attack_half_frames.sum()
+                                       / max(int(n.frames.sum()), 1)),
+        "prediction_accuracy": prediction_accuracy(tables, n.log),
+        "success": {name: (float(suc[a] / att[a]) if att[a] else None)
+                    for name, a in SKILLS.items()},
+        "attempts": {name: int(att[a]) for name, a in SKILLS.items()},
+        "attempts_discarded": {name: int(dis[a]) for name, a in SKILLS.items()},
+        "decisions": len(n.log),
     }
-    return OpponentRun(metrics, home.log, recording)
+
+
+def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
+                    seconds: float | None = None, record: bool = False,
+                    workers: int = 1) -> OpponentRun:
+    """Play `matches` matches of the engine team against `opponent` (see the module doc);
+    `record` keeps match 0's frames for the replay; `workers` processes (0 = every core)."""
+    secs = _check_run(matches, seconds)
+    results = play_plan(tables, plan([opponent], matches), seed, secs, workers,
+                        record=(opponent, 0) if record else None)
+    numbers = merge(results, opponent)
+    return OpponentRun(opponent_metrics(tables, numbers), numbers.log, numbers.recording)
+
+
+def play_opponents(tables: bytes, opponents: list[str], matches: int, seed: int,
+                   seconds: float | None = None, workers: int = 0) -> dict[str, OpponentRun]:
+    """Every opponent's `matches` matches planned together, in mixed batches over
+    `workers` processes (host_trainer/match_pool.py); the same numbers as one opponent
+    at a time."""
+    secs = _check_run(matches, seconds)
+    results = play_plan(tables, plan(opponents, matches), seed, secs, workers)
+    runs = {}
+    for name in opponents:
+        numbers = merge(results, name)
+        runs[name] = OpponentRun(opponent_metrics(tables, numbers), numbers.log)
+    return runs
 
 
 def engine_runs_pnn(tables: bytes) -> bool:
@@ -230,14 +211,14 @@ def prediction_accuracy(tables: bytes, log: DecisionLog) -> float | None:
 
 
 def evaluate(tables: bytes, opponents: list[str], matches: int, seed: int,
-             seconds: float | None = None) -> dict[str, Any]:
+             seconds: float | None = None, workers: int = 0) -> dict[str, Any]:
     """The JSON object of `mirosot eval` (see the module docstring)."""
     out: dict[str, Any] = {"tables_sha256": hashlib.sha256(tables).hexdigest(),
                            "matches": matches, "seed": seed,
                            "seconds": seconds if seconds is not None else 600.0,
                            "opponents": {}}
-    for name in opponents:
-        out["opponents"][name] = play_evaluation(tables, name, matches, seed, seconds).metrics
+    for name, run in play_opponents(tables, opponents, matches, seed, seconds, workers).items():
+        out["opponents"][name] = run.metrics
     return out
 
 
@@ -293,8 +274,9 @@ def main_eval(args: argparse.Namespace) -> int:
                                "seconds": args.seconds if args.seconds is not None else 600.0,
                                "opponents": {}}
         logs = []
-        for name in opponents:
-            run = play_evaluation(tables, name, args.matches, args.seed, args.seconds)
+        runs = play_opponents(tables, opponents, args.matches, args.seed, args.seconds,
+                              args.workers)
+        for name, run in runs.items():
             out["opponents"][name] = run.metrics
             logs.append(run.log)
         report = agreement_report(FloatPolicy.from_tables(tables), logs)
@@ -302,7 +284,8 @@ def main_eval(args: argparse.Namespace) -> int:
         Path(args.quantize_report).write_text(json.dumps(report, indent=1, sort_keys=True))
         result = out
     else:
-        result = evaluate(tables, opponents, args.matches, args.seed, args.seconds)
+        result = evaluate(tables, opponents, args.matches, args.seed, args.seconds,
+                          args.workers)
     if args.json:
         print(json.dumps(result, sort_keys=True))
     else:

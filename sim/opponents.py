@@ -23,13 +23,14 @@ penalty area or their goal area); tier1 and tier2 do not care.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sim import field
 from sim.drive import DriveLimits, go_to_point, go_to_pose, turn_to, wrap_angle
+from sim.streams import MatchStreams
 from sim.team import STATE_PLAY, Team
 
 if TYPE_CHECKING:
@@ -246,11 +247,16 @@ class ScriptedTeam:
         self.dt = 1.0 / fps
         self.reset(1, 0)
 
-    def reset(self, batch: int, seed: int) -> None:
+    def reset(self, batch: int, seed: int, match_ids: Sequence[int] | None = None) -> None:
+        """`match_ids` (default 0..batch-1) name the matches: a tier that draws random
+        numbers draws match m's from (seed, m), whatever batch it is in (sim/streams.py)."""
         if batch < 1:
             raise ValueError(f"batch must be at least 1, got {batch}")
         self.batch = batch
-        self.rng = np.random.default_rng(seed)
+        self.seed = int(seed)
+        self.match_ids = list(range(batch)) if match_ids is None else [int(m) for m in match_ids]
+        if len(self.match_ids) != batch:
+            raise ValueError(f"match_ids has {len(self.match_ids)} entries for a batch of {batch}")
         self.ball = np.zeros((batch, 2))
         self.ball_vel = np.zeros((batch, 2))
         self.theirs = np.zeros((batch, 5, 2))
@@ -343,8 +349,9 @@ class Tier1(ScriptedTeam):
     speed_fraction = 0.3
     waypoint_seconds = 3.0
 
-    def reset(self, batch: int, seed: int) -> None:
-        super().reset(batch, seed)
+    def reset(self, batch: int, seed: int, match_ids: Sequence[int] | None = None) -> None:
+        super().reset(batch, seed, match_ids)
+        self.streams = MatchStreams(self.seed, self.match_ids, 0, 5 * 2)  # a waypoint a frame
         self.waypoints = self._draw(np.ones((batch, 5), dtype=bool), np.zeros((batch, 5, 2)))
         self.timer = np.zeros((batch, 5))
 
@@ -354,7 +361,7 @@ class Tier1(ScriptedTeam):
         high = np.array([[X_LIMIT, Y_LIMIT]] + [[X_LIMIT, Y_LIMIT]] * 4)
         low[0] = (area.x_min + field.ROBOT_HALF, area.y_min)
         high[0] = (area.x_max, area.y_max)
-        fresh = self.rng.uniform(low, high, size=old.shape)
+        fresh = low + (high - low) * self.streams.next()[1].reshape(old.shape)
         return np.where(mask[:, :, None], fresh, old)
 
     def _play(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -436,8 +443,8 @@ class Tier4(ScriptedTeam):
     speed_fraction = 1.0
     lead_seconds_max = 0.5
 
-    def reset(self, batch: int, seed: int) -> None:
-        super().reset(batch, seed)
+    def reset(self, batch: int, seed: int, match_ids: Sequence[int] | None = None) -> None:
+        super().reset(batch, seed, match_ids)
         self.aim_choice = np.zeros(batch, dtype=np.int64)
 
     def _play(self, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

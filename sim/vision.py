@@ -3,19 +3,26 @@
 `VisionFrame` is the batched frame of docs/contracts.md. `VisionModel` turns the
 true world state into what each team's camera would see: Gaussian noise on
 positions and headings, a latency of a set number of frames (a ring buffer of
-past true states) and per-object drop-outs, all from one seeded numpy
-Generator. The game state is the referee's call, which does not travel
-through the camera, so it is the current one.
+past true states) and per-object drop-outs, drawn per match
+(`sim.streams.MatchStreams`: match i's noise depends on the seed and its own id only,
+not on the batch it runs in). The game state is the referee's call, which does not
+travel through the camera, so it is the current one.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from sim.config import VisionConfig
+from sim.streams import MatchStreams
+
+# per match and frame: team 0's then team 1's draws (robot x, y; heading; ball x, y)
+_NORMALS_PER_TEAM = 2 * 5 * 2 + 2 * 5 + 2
+_UNIFORMS_PER_TEAM = 2 * 5 + 1
 
 if TYPE_CHECKING:
     from sim.world import World
@@ -78,9 +85,15 @@ def make_frame(
 class VisionModel:
     """Noisy, late and lossy vision for both teams of a batch of matches."""
 
-    def __init__(self, config: VisionConfig | None = None, batch: int = 1, seed: int = 0) -> None:
+    def __init__(self, config: VisionConfig | None = None, batch: int = 1, seed: int = 0,
+                 match_ids: Sequence[int] | None = None) -> None:
+        """`match_ids` (default 0..batch-1) name the matches of the batch: match m draws
+        from (seed, m) whatever batch it is in."""
         if isinstance(batch, bool) or not isinstance(batch, int | np.integer) or batch < 1:
             raise ValueError(f"batch must be an integer >= 1, got {batch!r}")
+        ids = list(range(int(batch))) if match_ids is None else [int(m) for m in match_ids]
+        if len(ids) != int(batch):
+            raise ValueError(f"match_ids has {len(ids)} entries for a batch of {batch}")
         self.config = config or VisionConfig()
         self.batch = int(batch)
         self.seed = seed
@@ -88,12 +101,12 @@ class VisionModel:
         self._robots = np.zeros((depth, self.batch, 2, 5, 3))
         self._ball = np.zeros((depth, self.batch, 2))
         self._count = 0
-        self.rng = np.random.default_rng(seed)
+        self.streams = MatchStreams(seed, ids, 2 * _NORMALS_PER_TEAM, 2 * _UNIFORMS_PER_TEAM)
 
     def reset(self) -> None:
-        """Forget the past frames and restart the random stream from the seed."""
+        """Forget the past frames and restart the random streams from the seed."""
         self._count = 0
-        self.rng = np.random.default_rng(self.seed)
+        self.streams.reset()
 
     def _remember(self, world: World) -> tuple[np.ndarray, np.ndarray]:
         """Store the current truth; return the one `latency_frames` old (or the oldest)."""
@@ -119,15 +132,17 @@ class VisionModel:
         robots, ball = self._remember(world)
         cfg = self.config
         b = self.batch
-        rng = self.rng
+        normal, uniform = self.streams.next()
         frames = []
         for team in (0, 1):
+            z = normal[:, team * _NORMALS_PER_TEAM:(team + 1) * _NORMALS_PER_TEAM]
+            u = uniform[:, team * _UNIFORMS_PER_TEAM:(team + 1) * _UNIFORMS_PER_TEAM]
             noisy = robots.copy()
-            noisy[..., :2] += rng.normal(0.0, cfg.pos_sigma_mm, size=(b, 2, 5, 2))
-            noisy[..., 2] += rng.normal(0.0, cfg.angle_sigma_rad, size=(b, 2, 5))
-            noisy_ball = ball + rng.normal(0.0, cfg.pos_sigma_mm, size=(b, 2))
-            robot_seen = rng.random((b, 2, 5)) >= cfg.robot_dropout
-            ball_seen = rng.random(b) >= cfg.ball_dropout
+            noisy[..., :2] += cfg.pos_sigma_mm * z[:, :20].reshape(b, 2, 5, 2)
+            noisy[..., 2] += cfg.angle_sigma_rad * z[:, 20:30].reshape(b, 2, 5)
+            noisy_ball = ball + cfg.pos_sigma_mm * z[:, 30:32]
+            robot_seen = u[:, :10].reshape(b, 2, 5) >= cfg.robot_dropout
+            ball_seen = u[:, 10] >= cfg.ball_dropout
             frames.append(
                 make_frame(noisy, noisy_ball, robot_seen, ball_seen, world.team_sign(team),
                            world.game_state_codes(team), team)

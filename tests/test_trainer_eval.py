@@ -151,3 +151,48 @@ def test_play_evaluation_counts_add_up() -> None:
     assert 0.0 <= m["win_rate"] <= 1.0
     for name, v in m["success"].items():
         assert (v is None) == (m["attempts"][name] == 0)
+
+
+def test_same_result_however_the_matches_are_batched_or_spread() -> None:
+    """Each match is seeded by (seed, its id) alone (sim/streams.py): the eval numbers of
+    two opponents planned together in one batch, cut into batches of one match, and one
+    opponent at a time over two processes are the same, key for key."""
+    import host_trainer.match_pool as pool
+    from host_trainer.evaluate import play_opponents
+
+    tables = engine_c.default_tables()
+    opponents = ["tier1", "expert"]
+    together = {k: r.metrics for k, r in play_opponents(tables, opponents, 3, 4, 6.0, 1).items()}
+    one_by_one = {}
+    old = pool.MAX_CHUNK
+    try:
+        pool.MAX_CHUNK = 1
+        one_by_one = {k: r.metrics for k, r in play_opponents(tables, opponents, 3, 4, 6.0,
+                                                              1).items()}
+    finally:
+        pool.MAX_CHUNK = old
+    spread = {k: play_evaluation(tables, k, 3, 4, 6.0, workers=2).metrics for k in opponents}
+    text = json.dumps(together, sort_keys=True)
+    assert text == json.dumps(one_by_one, sort_keys=True) == json.dumps(spread, sort_keys=True)
+    assert together["tier1"]["decisions"] > 0
+    # and the matches do differ from one another (not one match copied three times)
+    run = play_evaluation(tables, "tier1", 3, 4, 6.0)
+    states = run.log.arrays()
+    assert not np.array_equal(states["states"][states["match"] == 0][:5],
+                              states["states"][states["match"] == 1][:5])
+
+
+def test_goal_diff_ci95_is_the_t_interval_of_the_per_match_differences() -> None:
+    from host_trainer.match_pool import mean_ci95, t_quantile_975
+
+    low, high = mean_ci95(np.array([1.0, 2.0, 3.0]))
+    half = 4.303 * 1.0 / np.sqrt(3.0)  # t(0.975, 2) * sd / sqrt(n)
+    assert low == pytest.approx(2.0 - half) and high == pytest.approx(2.0 + half)
+    assert mean_ci95(np.array([1.0])) is None
+    assert abs(t_quantile_975(31) - 2.0395) < 1e-3 and abs(t_quantile_975(120) - 1.9799) < 1e-3
+    assert t_quantile_975(30) > t_quantile_975(31) > t_quantile_975(1000) > 1.96
+    with pytest.raises(ValueError):
+        t_quantile_975(0)
+    m = play_evaluation(engine_c.default_tables(), "tier1", 3, 2, seconds=6.0).metrics
+    diff = m["goal_diff_per_match"]
+    assert m["goal_diff_ci95"][0] <= diff <= m["goal_diff_ci95"][1]
