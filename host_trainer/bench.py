@@ -81,6 +81,7 @@ def _time_workers(base: TrainConfig, blocks: int, period: int, tmp: Path) -> dic
     rates: dict[int, list[float]] = {1: [], 2: []}
     frame_rates: dict[int, list[float]] = {1: [], 2: []}
     cpu_rates: dict[int, list[float]] = {1: [], 2: []}
+    cpu_frame_rates: dict[int, list[float]] = {1: [], 2: []}
     try:
         for trainer in runs.values():
             trainer.step_trial()  # warm-up, untimed
@@ -101,6 +102,7 @@ def _time_workers(base: TrainConfig, blocks: int, period: int, tmp: Path) -> dic
                     busiest = max((b - a for a, b in zip(workers0, workers1, strict=True)),
                                   default=0.0)
                     cpu_rates[w].append(decisions / max(own + busiest, 1e-9))
+                    cpu_frame_rates[w].append(frames / max(own + busiest, 1e-9))
     finally:
         for trainer in runs.values():
             trainer.close()
@@ -115,13 +117,15 @@ def _time_workers(base: TrainConfig, blocks: int, period: int, tmp: Path) -> dic
         "cpu_speedup_2_vs_1": (round(statistics.median(cpu_rates[2])
                                      / statistics.median(cpu_rates[1]), 3)
                                if cpu_rates[1] and cpu_rates[2] else None),
+        "cpu_match_frames_per_s": {str(w): round(statistics.median(r), 1) if r else None
+                                   for w, r in cpu_frame_rates.items()},
         "block_rates": {str(w): [round(v, 1) for v in r] for w, r in rates.items()},
     }
 
 
 def run(blocks: int = 3, quick: bool = False, matches: int | None = None) -> dict[str, Any]:
     """Time 1 and 2 workers on BENCH_CONFIG with m = 3 and m = 1 teammates (`matches`
-    overrides its batch size); `quick` plays 1 block of shorter trials."""
+    overrides its batch size); `quick` plays 1 block of shorter trials at 32 matches."""
     if blocks < 1:
         raise ValueError(f"blocks must be >= 1, got {blocks}")
     settings = dict(BENCH_CONFIG)
@@ -129,8 +133,10 @@ def run(blocks: int = 3, quick: bool = False, matches: int | None = None) -> dic
         if matches < 2:
             raise ValueError(f"matches must be >= 2 (one per worker), got {matches}")
         settings["matches"] = matches
-    if quick:
+    if quick:  # a smoke run: one block of short trials at a small batch
         blocks, settings["trial_seconds"] = 1, 5.0
+        if matches is None:
+            settings["matches"] = 32
     period = int(settings["sharing_period"])  # type: ignore[call-overload]
     # never reach the last trial, so the end-of-run checkpoint is not timed
     base = TrainConfig(**settings, trials=1 + blocks * period + 1,  # type: ignore[arg-type]
@@ -156,7 +162,8 @@ def run(blocks: int = 3, quick: bool = False, matches: int | None = None) -> dic
         "definition": "decision steps = agent decisions (TrialStats.decisions); rate per "
                       "block of sharing_period trials incl. one worker synchronisation; "
                       "median over blocks; warm-up trial untimed; cpu_* rates divide by "
-                      "the coordinator's CPU seconds plus the busiest worker's; top-level "
+                      "the coordinator's CPU seconds plus the busiest worker's (the rate "
+                      "when every worker has a core of its own); top-level "
                       "rates are m = 3's, match_frames_per_s_by_teammates the best "
                       "worker count's per m",
     }
@@ -166,15 +173,19 @@ def _worker_table(r: dict[str, Any]) -> list[str]:
     rates, frames = r["decision_steps_per_s"], r["match_frames_per_s"]
     lines = [
         "| workers | decision steps / s (median, wall clock) | match frames / s | block rates "
-        "| decision steps / critical-path CPU s |",
-        "|---|---|---|---|---|",
+        "| decision steps / critical-path CPU s | match frames / critical-path CPU s |",
+        "|---|---|---|---|---|---|",
     ]
     cpu = r.get("cpu_decision_steps_per_s", {})
+    cpu_frames = r.get("cpu_match_frames_per_s", {})
+
+    def fmt(v: float | None) -> str:
+        return "n/a" if v is None else f"{v:.0f}"
+
     for w in ("1", "2"):
         blocks = ", ".join(f"{v:.0f}" for v in r["block_rates"][w])
-        on_cpu = cpu.get(w)
         lines.append(f"| {w} | {rates[w]:.0f} | {frames[w]:.0f} | {blocks} | "
-                     f"{'n/a' if on_cpu is None else f'{on_cpu:.0f}'} |")
+                     f"{fmt(cpu.get(w))} | {fmt(cpu_frames.get(w))} |")
     cpu_speedup = r.get("cpu_speedup_2_vs_1")
     lines += [
         "",
