@@ -186,3 +186,37 @@ def test_goal_reward_alone_learns_to_shoot_where_shooting_scores() -> None:
     assert greedy.actions[0, 0] == shoot
     fired = set(greedy.fired.rule[greedy.fired.row == 0].tolist())
     assert set(np.flatnonzero(np.any(fq.q[0] != start[0], axis=(1, 2))).tolist()) <= fired
+
+
+def test_goals_only_trial_moves_q_and_reaches_the_pnn() -> None:
+    """The issue-18 symptom as a regression test, in real matches: every reward weight 0
+    but Eq 27's and q from 0, so every TD error is 0 until a goal pays (r + gamma V(s') -
+    Q(s, a) = 0 + 0 - 0): q stays exactly 0 unless a goal's reward reaches it. After a
+    trial with goals q has moved, and the PNN's class rewards (Eq 10) saw the goals'
+    +-10 shares."""
+    import engine_c
+    from host_trainer.config import TrainConfig
+    from host_trainer.rollout import Learner, run_trial
+
+    cfg = TrainConfig(seed=3, matches=12, trial_seconds=30.0, decision_frames=6,
+                      n_joint_teammates=0, selection="qmax", reward_tau=0.0,
+                      reward_possession_ratio=0.0, reward_possession_change=0.0,
+                      reward_right_action=0.0, workers=1)
+    learner = Learner(cfg)
+    assert not learner.fq.q.any()
+    recorded: list[np.ndarray] = []
+    record = learner.pnn.record_rewards
+
+    def spy(actions: np.ndarray, rewards: np.ndarray) -> None:
+        recorded.append(np.array(rewards))
+        record(actions, rewards)
+
+    learner.pnn.record_rewards = spy  # type: ignore[method-assign]
+    stats = run_trial(learner, engine_c.Engine(), "tier1", [21, 22, 23], 0.1, 1.0,
+                      np.random.default_rng(0))
+    assert stats.goals_for + stats.goals_against > 0
+    assert np.abs(learner.fq.q).max() > 1e-3  # goal credit reached q
+    paid = np.concatenate(recorded)
+    assert np.any(np.abs(paid) > 1.0)  # goals' shares of +-10 reached Eq 10's records
+    assert np.all((paid == 0.0) | (np.abs(paid) > 0.5))  # nothing but goals pays
+    assert stats.reward_sum == pytest.approx(float(paid.sum()))
