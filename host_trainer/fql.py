@@ -10,11 +10,16 @@ engine (engine_c/golden/fis.py, policy.py):
   sum_i a_i * 6^(m-1-i) over the agent's first m teammates in robot order (teammate 1
   most significant) - exactly the engine's 729 x 6^(1+m) q block per rule.
 
-Eligibility traces (Eq 18-19) are kept as a bounded history of the last H decision
-ticks (`Traces`), which equals the dense traces up to the dropped factor
+A state fires a few dozen of the 729 rules: decisions (`FuzzyQ.decide`) and traces work
+on the fired rules only (`Fired`); the dense forms (`marginal_q`, `state_value`,
+`q_value`) state the equations over all rules and are what the tests hold them to.
+
+Eligibility traces (Eq 18-19) are kept per decision row (match, agent) as the row's own
+last H decisions (`Traces`), which equals the dense traces up to the dropped factor
 (gamma*lambda)^H < trace_cutoff. Following Jouffe, the trace increment of a fired rule
 is its strength alpha_bar_j(s_t) rather than 1, and Eq 18's alpha_bar factor lives in
-the trace; with lambda = 0 this is exactly Eq 18 with e = 1.
+the trace; with lambda = 0 this is exactly Eq 18 with e = 1. When transitions close and
+with which next-state value: host_trainer/credit.py.
 """
 
 from __future__ import annotations
