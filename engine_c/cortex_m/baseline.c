@@ -1,0 +1,2 @@
+/* The baseline of the footprint programs: startup and semihosting, nothing else. */
+int main(void) { return 0; }
