@@ -17,6 +17,9 @@
 #define CORE "cortex-m3"
 #endif
 
+#define N_TEAMS 3 /* vectors.S holds team0..team2 */
+typedef char vec_team_count_check[VEC_N_TEAMS == N_TEAMS ? 1 : -1];
+
 static sink_t results, costs;
 
 const uint8_t *harness_team(uint32_t team, uint32_t *len)
@@ -29,14 +32,20 @@ const uint8_t *harness_team(uint32_t team, uint32_t *len)
         *len = (uint32_t)(vec_team1_end - vec_team1);
         return vec_team1;
     }
+    if (team == 2u) {
+        *len = (uint32_t)(vec_team2_end - vec_team2);
+        return vec_team2;
+    }
     *len = 0u;
     return 0;
 }
 
-static int32_t check(const char *name, const sink_t *s, uint32_t crc, uint32_t words)
+static int32_t check(const char *prefix, const char *name, const sink_t *s, uint32_t crc,
+                     uint32_t words)
 {
     int32_t ok = s->crc == crc && s->words == words;
     print_str(ok ? "OK   " : "FAIL ");
+    print_str(prefix);
     print_str(name);
     print_str(": ");
     print_u32(s->words);
@@ -73,12 +82,11 @@ static void cost_words(sink_t *s, const cost_t *c)
 
 int main(void)
 {
-    static const char *const team_names[2] = {"engine_expert", "engine_learned_full_m3"};
-    static const uint32_t team_crc[2] = {VEC_CRC_ENGINE_EXPERT, VEC_CRC_ENGINE_LEARNED_FULL_M3};
-    static const uint32_t team_words[2] = {VEC_WORDS_ENGINE_EXPERT,
-                                           VEC_WORDS_ENGINE_LEARNED_FULL_M3};
-    cost_t load = {0u, 0u, 0u, 0u}, step[2] = {{0u, 0u, 0u, 0u}, {0u, 0u, 0u, 0u}};
-    cost_t radio = {0u, 0u, 0u, 0u};
+    static const char *const team_names[N_TEAMS] = VEC_TEAM_NAMES;
+    static const uint32_t team_crc[N_TEAMS] = VEC_TEAM_CRCS;
+    static const uint32_t team_words[N_TEAMS] = VEC_TEAM_WORDS;
+    static cost_t step[N_TEAMS];
+    cost_t load = {0u, 0u, 0u, 0u}, radio = {0u, 0u, 0u, 0u};
     int32_t failed = 0, rc;
     uint32_t team, t0;
     print_str("cortex_m harness on " CORE ": engine_t ");
@@ -98,11 +106,11 @@ int main(void)
     __asm__ volatile("movw r0, #25000\n1:\n\tsubs r0, r0, #1\n\tnop\n\tnop\n\tbne 1b" ::: "r0", "cc");
     sink_word(&costs, (int32_t)probe_ticks_since(t0));
     run_tables(&results, &load);
-    failed |= check("tables", &results, VEC_CRC_TABLES, VEC_WORDS_TABLES);
-    for (team = 0; team < VEC_N_TEAMS && team < 2u; team++) {
+    failed |= check("", "tables", &results, VEC_CRC_TABLES, VEC_WORDS_TABLES);
+    for (team = 0; team < N_TEAMS; team++) {
         rc = run_engine(&results, team, &step[team], &costs);
         if (rc != 0) {
-            print_str("FAIL ");
+            print_str("FAIL engine_");
             print_str(team_names[team]);
             print_str(": tables refused, code ");
             print_i32(rc);
@@ -110,20 +118,18 @@ int main(void)
             failed = 1;
             continue;
         }
-        failed |= check(team_names[team], &results, team_crc[team], team_words[team]);
+        failed |= check("engine_", team_names[team], &results, team_crc[team], team_words[team]);
     }
     run_radio(&results, &radio);
-    failed |= check("radio", &results, VEC_CRC_RADIO, VEC_WORDS_RADIO);
+    failed |= check("", "radio", &results, VEC_CRC_RADIO, VEC_WORDS_RADIO);
     cost_words(&costs, &load);
-    cost_words(&costs, &step[0]);
-    cost_words(&costs, &step[1]);
+    for (team = 0; team < N_TEAMS; team++) cost_words(&costs, &step[team]);
     cost_words(&costs, &radio);
     sink_word(&costs, (int32_t)sizeof(engine_t));
     sink_word(&costs, (int32_t)sizeof(mirosot_tables_t));
     sink_word(&costs, (int32_t)sizeof(radio_robot_t));
     report_cost("tables_load", &load);
-    report_cost("engine_step expert", &step[0]);
-    report_cost("engine_step learned_full_m3", &step[1]);
+    for (team = 0; team < N_TEAMS; team++) report_cost(team_names[team], &step[team]);
     report_cost("radio_rx_byte", &radio);
     if (sink_close(&results) != 0 || sink_close(&costs) != 0) {
         print_str("FAIL writing the output files\n");

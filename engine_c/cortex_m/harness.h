@@ -8,6 +8,7 @@
 #include "sink.h"
 
 extern const uint8_t vec_team0[], vec_team0_end[], vec_team1[], vec_team1_end[];
+extern const uint8_t vec_team2[], vec_team2_end[];
 extern const uint8_t vec_frames[], vec_frames_end[];
 extern const uint8_t vec_mutations[], vec_mutations_end[];
 extern const uint8_t vec_radio[], vec_radio_end[];
@@ -19,7 +20,7 @@ typedef struct {
     uint32_t calls;
 } cost_t;
 
-/* Team tables by index (0 expert, 1 learned full), NULL past the last. */
+/* Team tables by index (vectors.h VEC_TEAM_NAMES), NULL past the last. */
 const uint8_t *harness_team(uint32_t team, uint32_t *len);
 
 /* Each run writes one section; cost (may be NULL) gathers the per-call measurements,

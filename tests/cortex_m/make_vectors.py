@@ -4,10 +4,12 @@ the x86 engine and decoder (the cffi builds every other test uses).
     python tests/cortex_m/make_vectors.py OUT_DIR
 
 writes into OUT_DIR (generated at build time, never committed):
-  team0.bin, team1.bin  the two teams' tables: the shipped expert team
-                        (engine_c/data/default.bin) and a learned full joint-q team (3
-                        teammates, 6^4 q values per rule, PNN samples) exported from a
-                        short seeded training run (LEARNED_CONFIG, ~10 s)
+  team0..2.bin          the three teams' tables: the shipped expert team
+                        (engine_c/data/default.bin: one-hot q votes, m = 0), its compact
+                        form (engine_c.bench.compact_tables: consequents only, no q, no
+                        PNN) and a learned full joint-q team (3 teammates, 6^4 q values
+                        per rule, PNN samples) exported from a short seeded training run
+                        (LEARNED_CONFIG, ~10 s)
   frames.bin            N_FRAMES vision frames, mirosot_frame_t as 45 little-endian int32
                         words each: play, set plays, and the bad input of the engine
                         tests (unseen robots and ball, absurd coordinates, overlapping
@@ -51,7 +53,7 @@ TEAM_BUFFER_BYTES = 32768  # harness.c's copy buffer for damaged tables (team 0 
 LEARNED_CONFIG = dict(seed=3, matches=2, trials=4, trial_seconds=4.0, decision_frames=3,
                       n_joint_teammates=3, sharing_period=2, pnn_relabel_period=2,
                       eval_period=4, checkpoint_period=4, curriculum=["tier2"], workers=1)
-TEAM_NAMES = ("expert", "learned_full_m3")
+TEAM_NAMES = ("expert", "compact", "learned_full_m3")
 
 
 # --- tables ---------------------------------------------------------------------------
@@ -226,6 +228,26 @@ def record_step(e: object, cmd: object, rc: int) -> list[int]:
     return w
 
 
+def engine_fields() -> list[str]:
+    """Names of record_step's words, in order (layout.json, for compare.py's messages)."""
+    names = ["rc"] + [f"wheel[{i}][{k}]" for i in range(5) for k in range(2)]
+    names += [f"actions[{i}]" for i in range(5)]
+    names += ["roles.active", "roles.decided", "roles.last_decision", "keeper_hold", "last_state"]
+    for i in range(4):
+        names += [f"features[{i}].{n}" for n in ("valid", *(f"s[{k}]" for k in range(6)),
+                                                 "ofi_goal", "ofi_pass", "pass_mate",
+                                                 "best_opponent", "best_mate")]
+    names += [f"posteriors[{i}][{k}]" for i in range(4) for k in range(6)]
+    names += [f"ball_filter.{n}" for n in ("valid", "x", "y", "vx", "vy", "frame", "has_velocity")]
+    names += [f"stuck[{i}].{n}" for i in range(5) for n in ("ax", "ay", "still", "recover", "dir")]
+    names += ["fis.sum.lo", "fis.sum.hi", "fis.winner", "fis.fallback", "n_fired", "n_evaluated"]
+    assert len(names) == ENGINE_RECORD_WORDS
+    return names
+
+
+RADIO_FIELDS = ["stream", "byte", "kind", "value", "left", "right", "timed_out", "last"]
+
+
 def engine_results(data: bytes, fr: np.ndarray) -> list[int]:
     e = engine_c.Engine(data)
     out: list[int] = []
@@ -249,7 +271,7 @@ def radio_streams() -> list[tuple[int, int, int, int, bytes]]:
         if line.startswith(("ok ", "bad ")):
             streams.append((i % 5, 100, 29, 3, bytes.fromhex(line.split()[1])))
     rng = np.random.default_rng(SEED + 2)
-    for s in range(60):
+    for _ in range(60):
         parts: list[bytes] = []
         for _ in range(int(rng.integers(4, 14))):
             wheels = rng.integers(-32767, 32768, (5, 2))
@@ -323,8 +345,11 @@ def words_bytes(words: list[int]) -> bytes:
     return (np.array(words, dtype=np.int64) & 0xFFFFFFFF).astype("<u4").tobytes()
 
 
+Stream = tuple[int, int, int, int, bytes]
+
+
 def sections(teams: list[bytes], muts: list[tuple[int, int, int, int]], fr: np.ndarray,
-             streams: list[tuple[int, int, int, int, bytes]]) -> Iterator[tuple[str, int, list[int]]]:
+             streams: list[Stream]) -> Iterator[tuple[str, int, list[int]]]:
     """(name, record words, result words) in the target's order."""
     tables: list[int] = []
     for data in teams:
@@ -340,7 +365,9 @@ def sections(teams: list[bytes], muts: list[tuple[int, int, int, int]], fr: np.n
 def main(out_dir: str) -> None:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    teams = [engine_c.default_tables(), learned_full_tables()]
+    from engine_c.bench import compact_tables
+
+    teams = [engine_c.default_tables(), compact_tables(), learned_full_tables()]
     assert len(teams[0]) <= TEAM_BUFFER_BYTES
     muts = mutations(teams)
     fr = frames()
@@ -354,10 +381,13 @@ def main(out_dir: str) -> None:
     offset = 0
     for name, rec, words in sections(teams, muts, fr, streams):
         crc = zlib.crc32(words_bytes(words))
+        fields = (engine_fields() if name.startswith("engine_") else
+                  RADIO_FIELDS if name == "radio" else ["load rc"])
         layout.append({"name": name, "offset": offset, "words": len(words), "record": rec,
-                       "crc32": crc})
-        header.append(f"#define VEC_CRC_{name.upper()} 0x{crc:08x}u")
-        header.append(f"#define VEC_WORDS_{name.upper()} {len(words)}u")
+                       "crc32": crc, "fields": fields})
+        if not name.startswith("engine_"):
+            header.append(f"#define VEC_CRC_{name.upper()} 0x{crc:08x}u")
+            header.append(f"#define VEC_WORDS_{name.upper()} {len(words)}u")
         expected += words_bytes(words)
         offset += len(words)
     (out / "expected.bin").write_bytes(expected)
@@ -371,7 +401,13 @@ def main(out_dir: str) -> None:
         f"#define VEC_N_TEAMS {len(teams)}u\n#define VEC_N_FRAMES {len(fr)}u\n"
         f"#define VEC_N_MUTATIONS {len(muts)}u\n#define VEC_N_STREAMS {len(streams)}u\n"
         f"#define VEC_TEAM_BUFFER_BYTES {TEAM_BUFFER_BYTES}u\n"
-        + "\n".join(header) + "\n#endif\n")
+        + "\n".join(header) + "\n"
+        + "#define VEC_TEAM_NAMES {" + ", ".join(f'"{n}"' for n in TEAM_NAMES) + "}\n"
+        + "#define VEC_TEAM_CRCS {" + ", ".join(
+            f"0x{s['crc32']:08x}u" for s in layout if s["name"].startswith("engine_")) + "}\n"
+        + "#define VEC_TEAM_WORDS {" + ", ".join(
+            f"{s['words']}u" for s in layout if s["name"].startswith("engine_")) + "}\n"
+        + "#endif\n")
     print(f"vectors: {len(fr)} frames x {len(teams)} teams ({', '.join(TEAM_NAMES)}; "
           f"{', '.join(str(len(t)) for t in teams)} bytes), {len(muts)} damaged tables, "
           f"{len(streams)} radio streams ({sum(len(s[4]) for s in streams)} bytes) -> {out}")
