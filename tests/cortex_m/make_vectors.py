@@ -193,7 +193,7 @@ def frames() -> np.ndarray:
         out.append(_frame((1, b[0], b[1]), o, t, 1, counter))
         counter += 1
     play(40)
-    counter = 2**32 - 60                        # counter wrap, then jumps and repeats
+    counter = 2**32 - 20                        # counter wrap, then jumps and repeats
     steps = [1, 1, 1, 1, 0, 2, 3, 25, -5, 2**31, 1000, 1, 1]
     for i in range(150):
         play(1)
