@@ -49,11 +49,11 @@ def footprint(build: Path) -> dict[str, Any]:
     return out
 
 
-def decision_frames(vec: Path, layout: dict[str, Any]) -> np.ndarray:
-    """Frames where the engine took a decision (roles, features, PNN, policy)."""
+def decision_frames(vec: Path, layout: dict[str, Any], team: str) -> np.ndarray:
+    """Frames where the team's engine took a decision (roles, features, PNN, policy)."""
     frames = np.fromfile(vec / "frames.bin", dtype="<u4").reshape(-1, 45)
     expected = np.fromfile(vec / "expected.bin", dtype="<i4")
-    sec = next(s for s in layout["sections"] if s["name"].startswith("engine_"))
+    sec = next(s for s in layout["sections"] if s["name"] == f"engine_{team}")
     rec = expected[sec["offset"]:sec["offset"] + sec["words"]].reshape(-1, RECORD)
     f = sec["fields"]
     last = rec[:, f.index("roles.last_decision")].astype(np.uint32)
@@ -72,16 +72,17 @@ def run_cost(vec: Path, path: Path, layout: dict[str, Any]) -> dict[str, Any]:
     agg = w[1 + 2 * n_teams * n_frames:].astype(np.int64)
     load, teams = agg[0:4], agg[4:4 + 4 * n_teams].reshape(n_teams, 4)
     radio, structs = agg[4 + 4 * n_teams:8 + 4 * n_teams], agg[8 + 4 * n_teams:]
-    dec = decision_frames(vec, layout)
     out: dict[str, Any] = {"engine_t_bytes": int(structs[0]), "tables_t_bytes": int(structs[1]),
                            "radio_robot_t_bytes": int(structs[2])}
     for t, name in enumerate(layout["teams"]):
         insns = per[t, :, 0].astype(np.int64) * INSNS_PER_TICK
+        dec = decision_frames(vec, layout, name)
         out[f"step_{name}"] = {
             "insns_p50": float(np.percentile(insns, 50)),
             "insns_p99": float(np.percentile(insns, 99)),
             "insns_max": int(insns.max()),
             "insns_mean": float(insns.mean()),
+            "decision_frames": int(dec.sum()),
             "decision_insns_p50": float(np.percentile(insns[dec], 50)),
             "decision_insns_max": int(insns[dec].max()),
             "other_insns_p50": float(np.percentile(insns[~dec], 50)),
@@ -96,7 +97,6 @@ def run_cost(vec: Path, path: Path, layout: dict[str, Any]) -> dict[str, Any]:
     out["radio_rx_byte"] = {"calls": int(radio[0]), "stack_max_bytes": int(radio[1]),
                             "insns_max": int(radio[2]) * INSNS_PER_TICK,
                             "insns_mean": int(radio[3]) * INSNS_PER_TICK / int(radio[0])}
-    out["decision_frames"] = int(dec.sum())
     return out
 
 
