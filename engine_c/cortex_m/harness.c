@@ -86,7 +86,7 @@ int main(void)
     static const uint32_t team_crc[N_TEAMS] = VEC_TEAM_CRCS;
     static const uint32_t team_words[N_TEAMS] = VEC_TEAM_WORDS;
     static cost_t step[N_TEAMS];
-    cost_t load = {0u, 0u, 0u, 0u}, radio = {0u, 0u, 0u, 0u};
+    cost_t load = {0u, 0u, 0u, 0u}, radio = {0u, 0u, 0u, 0u}; /* calls, stack, max, total */
     int32_t failed = 0, rc;
     uint32_t team, t0;
     print_str("cortex_m harness on " CORE ": engine_t ");

@@ -5,6 +5,7 @@
 
 #include <stdint.h>
 
+#include "probe.h"
 #include "sink.h"
 
 extern const uint8_t vec_team0[], vec_team0_end[], vec_team1[], vec_team1_end[];
@@ -12,13 +13,6 @@ extern const uint8_t vec_team2[], vec_team2_end[];
 extern const uint8_t vec_frames[], vec_frames_end[];
 extern const uint8_t vec_mutations[], vec_mutations_end[];
 extern const uint8_t vec_radio[], vec_radio_end[];
-
-typedef struct {
-    uint32_t max_stack;      /* bytes below the caller */
-    uint32_t max_ticks;      /* SysTick ticks of the longest call */
-    uint64_t total_ticks;
-    uint32_t calls;
-} cost_t;
 
 /* Team tables by index (vectors.h VEC_TEAM_NAMES), NULL past the last. */
 const uint8_t *harness_team(uint32_t team, uint32_t *len);

@@ -47,3 +47,12 @@ void probe_ticks_start(void)
 uint32_t probe_ticks_now(void) { return SYST_CVR & 0x00FFFFFFu; }
 
 uint32_t probe_ticks_since(uint32_t then) { return (then - probe_ticks_now()) & 0x00FFFFFFu; }
+
+void probe_cost_add(cost_t *c, uint32_t ticks, uint32_t stack)
+{
+    if (c == 0) return;
+    if (stack > c->max_stack) c->max_stack = stack;
+    if (ticks > c->max_ticks) c->max_ticks = ticks;
+    c->total_ticks += ticks;
+    c->calls++;
+}

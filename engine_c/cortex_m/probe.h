@@ -10,6 +10,17 @@
 
 #define PROBE_INSNS_PER_TICK 40u
 
+/* The costs of a run of calls. */
+typedef struct {
+    uint32_t calls;
+    uint32_t max_stack;      /* bytes below the caller */
+    uint32_t max_ticks;      /* SysTick ticks of the longest call */
+    uint64_t total_ticks;
+} cost_t;
+
+/* Count one call of ticks SysTick ticks and stack bytes; c may be NULL. */
+void probe_cost_add(cost_t *c, uint32_t ticks, uint32_t stack);
+
 /* Paint the free stack below the caller's frame. */
 void probe_stack_paint(void);
 /* Bytes of stack used below the caller's stack pointer since the last paint

@@ -75,12 +75,7 @@ int32_t run_engine(sink_t *s, uint32_t team, cost_t *cost, sink_t *per_call)
         rc = mirosot_engine_step(&engine, &frames[n], &cmd);
         dt = probe_ticks_since(t0);
         used = probe_stack_used();
-        if (cost != 0) {
-            if (used > cost->max_stack) cost->max_stack = used;
-            if (dt > cost->max_ticks) cost->max_ticks = dt;
-            cost->total_ticks += dt;
-            cost->calls++;
-        }
+        probe_cost_add(cost, dt, used);
         if (per_call != 0) {
             sink_word(per_call, (int32_t)dt);
             sink_word(per_call, (int32_t)used);

@@ -2,15 +2,11 @@
  * fresh radio_robot_t, one 8-word event per byte that ended a frame, per
  * watchdog tick and per stream end (make_vectors.py's radio_results). */
 #include "crc32.h"
+#include "tables.h"
 #include "harness.h"
 #include "probe.h"
 #include "radio_decoder.h"
 #include "vectors.h"
-
-static uint32_t word(const uint8_t *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
 
 static void event(sink_t *s, uint32_t stream, int32_t at, int32_t kind, int32_t a,
                   const radio_robot_t *r, int32_t last)
@@ -44,8 +40,9 @@ void run_radio(sink_t *s, cost_t *cost)
     sink_section(s);
     for (n = 0; n < VEC_N_STREAMS && p + 20 <= vec_radio_end; n++) {
         radio_robot_t r;
-        uint32_t robot = word(p), timeout = word(p + 4), every = word(p + 8);
-        uint32_t tick_ms = word(p + 12), len = word(p + 16), i;
+        uint32_t robot = mirosot_rd_u32le(p), timeout = mirosot_rd_u32le(p + 4);
+        uint32_t every = mirosot_rd_u32le(p + 8), tick_ms = mirosot_rd_u32le(p + 12);
+        uint32_t len = mirosot_rd_u32le(p + 16), i;
         const uint8_t *data = p + 20;
         int32_t rc = radio_robot_init(&r, (uint8_t)robot, timeout);
         event(s, n, -1, 3, rc, &r, 0);
@@ -57,12 +54,7 @@ void run_radio(sink_t *s, cost_t *cost)
             rc = radio_robot_rx_byte(&r, data[i]);
             dt = probe_ticks_since(t0);
             if (paint) used = probe_stack_used();
-            if (cost != 0) {
-                if (used > cost->max_stack) cost->max_stack = used;
-                if (dt > cost->max_ticks) cost->max_ticks = dt;
-                cost->total_ticks += dt;
-                cost->calls++;
-            }
+            probe_cost_add(cost, dt, used);
             if (rc != RADIO_NONE)
                 event(s, n, (int32_t)i, 0, rc, &r, (int32_t)r.dec.last.seq << 8 | r.dec.last.flags);
             if (every != 0u && (i + 1u) % every == 0u) {

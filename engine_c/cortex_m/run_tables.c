@@ -19,18 +19,8 @@ static int32_t load(const uint8_t *bytes, uint32_t len, cost_t *cost)
     rc = mirosot_tables_load(&t, bytes, len);
     dt = probe_ticks_since(t0);
     used = probe_stack_used();
-    if (cost != 0) {
-        if (used > cost->max_stack) cost->max_stack = used;
-        if (dt > cost->max_ticks) cost->max_ticks = dt;
-        cost->total_ticks += dt;
-        cost->calls++;
-    }
+    probe_cost_add(cost, dt, used);
     return rc;
-}
-
-static uint32_t word(const uint8_t *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
 }
 
 void run_tables(sink_t *s, cost_t *load_cost)
@@ -42,8 +32,9 @@ void run_tables(sink_t *s, cost_t *load_cost)
         sink_word(s, load(bytes, len, load_cost));
     for (m = 0; m < VEC_N_MUTATIONS; m++) {
         const uint8_t *rec = vec_mutations + 16u * m;
-        uint32_t kind = word(rec + 4), a = word(rec + 8), b = word(rec + 12);
-        bytes = harness_team(word(rec), &len);
+        uint32_t kind = mirosot_rd_u32le(rec + 4), a = mirosot_rd_u32le(rec + 8);
+        uint32_t b = mirosot_rd_u32le(rec + 12);
+        bytes = harness_team(mirosot_rd_u32le(rec), &len);
         if (bytes == 0 || kind > 2u || (kind != 0u && len > VEC_TEAM_BUFFER_BYTES) ||
             (kind == 0u && a > len) || (kind == 1u && a >= len) || (kind == 2u && b > 8u)) {
             sink_word(s, 1000); /* a malformed vector: never what the x86 loader returns */
