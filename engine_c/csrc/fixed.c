@@ -228,20 +228,29 @@ q16_t q16_exp_neg(q16_t x)
     return q16_sat(rshift_round(EXP_NEG_INT_Q30[whole] * ef, 44)); /* Q30 * Q30 -> Q16 */
 }
 
+/* Digit by digit, one result bit per step from the highest power of four <= x. The
+ * step is branch-free (a mask instead of an if): its outcome is data-dependent and a
+ * mispredicted branch cost more than the step itself. Same digits, same result. */
 uint64_t u64_isqrt(uint64_t x)
 {
     uint64_t res = 0;
-    uint64_t bit = UINT64_C(1) << 62;
+    uint64_t bit;
+    if (x == 0) {
+        return 0;
+    }
+#if defined(__GNUC__)
+    bit = UINT64_C(1) << ((63 - __builtin_clzll(x)) & ~1); /* count-leading-zeros instruction */
+#else
+    bit = UINT64_C(1) << 62;
     while (bit > x) {
         bit >>= 2;
     }
+#endif
     while (bit != 0) {
-        if (x >= res + bit) {
-            x -= res + bit;
-            res = (res >> 1) + bit;
-        } else {
-            res >>= 1;
-        }
+        const uint64_t t = res + bit;
+        const uint64_t take = UINT64_C(0) - (uint64_t)(x >= t); /* all ones when the digit is 1 */
+        x -= t & take;
+        res = (res >> 1) + (bit & take);
         bit >>= 2;
     }
     return res;
