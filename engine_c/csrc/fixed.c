@@ -1,6 +1,7 @@
 /* Fixed-point primitives (fixed.h). Integer arithmetic only, int64
  * intermediates, explicit rounding (half away from zero) and saturation.
  * Golden model: engine_c/golden/fixed.py, function for function. */
+#define MIROSOT_FIXED_C /* the external definitions below, not fixed.h's macros */
 #include "fixed.h"
 
 /* Constant lookup tables, generated from math.exp/atan/sin rounded to Q1.30
@@ -148,51 +149,27 @@ static const int32_t SIN_Q30[257] = {
 #define PI_Q30 INT64_C(3373259426)      /* round(pi * 2^30) */
 #define HALF_PI_Q30 INT64_C(1686629713) /* round(pi / 2 * 2^30) */
 
-/* v / 2^s rounded half away from zero; |v| < 2^62 in every use. */
-static int64_t rshift_round(int64_t v, int s)
-{
-    const int64_t half = INT64_C(1) << (s - 1);
-    if (v >= 0) {
-        return (v + half) >> s;
-    }
-    return -((-v + half) >> s);
-}
+/* v / 2^s rounded half away from zero (fixed.h); |v| < 2^62 in every use. */
+static int64_t rshift_round(int64_t v, int s) { return mirosot_inline_rshift_round(v, s); }
 
-q16_t q16_sat(int64_t x)
-{
-    if (x > INT32_MAX) {
-        return INT32_MAX;
-    }
-    if (x < INT32_MIN) {
-        return INT32_MIN;
-    }
-    return (q16_t)x;
-}
+/* The primitives whose arithmetic fixed.h holds inline. */
+q16_t q16_sat(int64_t x) { return mirosot_inline_sat(x); }
 
-q16_t q16_add(q16_t a, q16_t b) { return q16_sat((int64_t)a + b); }
+q16_t q16_add(q16_t a, q16_t b) { return mirosot_inline_add(a, b); }
 
-q16_t q16_sub(q16_t a, q16_t b) { return q16_sat((int64_t)a - b); }
+q16_t q16_sub(q16_t a, q16_t b) { return mirosot_inline_sub(a, b); }
 
-q16_t q16_neg(q16_t a) { return q16_sat(-(int64_t)a); }
+q16_t q16_neg(q16_t a) { return mirosot_inline_neg(a); }
 
-q16_t q16_abs(q16_t a) { return a < 0 ? q16_neg(a) : a; }
+q16_t q16_abs(q16_t a) { return mirosot_inline_abs(a); }
 
-q16_t q16_clamp(q16_t x, q16_t lo, q16_t hi)
-{
-    if (x < lo) {
-        return lo;
-    }
-    if (x > hi) {
-        return hi;
-    }
-    return x;
-}
+q16_t q16_clamp(q16_t x, q16_t lo, q16_t hi) { return mirosot_inline_clamp(x, lo, hi); }
 
 q16_t q16_from_int(int32_t n) { return q16_sat((int64_t)n * Q16_ONE); }
 
 int32_t q16_round_to_int(q16_t a) { return (int32_t)rshift_round(a, 16); }
 
-q16_t q16_mul(q16_t a, q16_t b) { return q16_sat(rshift_round((int64_t)a * b, 16)); }
+q16_t q16_mul(q16_t a, q16_t b) { return mirosot_inline_mul(a, b); }
 
 q30_t q30_mul_q16(q30_t a, q16_t b) { return q16_sat(rshift_round((int64_t)a * b, 16)); }
 

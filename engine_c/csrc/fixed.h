@@ -47,4 +47,46 @@ q16_t q16_cos(q16_t a);                       /* cos(a), any a (wrapped first) *
 q30_t q30_mul_q16(q30_t a, q16_t b);          /* Q30 * Q16 -> Q30, half away from zero, saturating */
 /* cdef-end */
 
+/* The arithmetic of the hottest primitives, written once here as static inline
+ * functions: every file of the engine calls them inline through the macros below
+ * (a call across files cost more than the addition it made), and fixed.c gives
+ * each its external definition (for cffi and other programs) by calling the same
+ * inline function. */
+static inline q16_t mirosot_inline_sat(int64_t x)
+{
+    return x > INT32_MAX ? INT32_MAX : (x < INT32_MIN ? INT32_MIN : (q16_t)x);
+}
+
+/* v / 2^s rounded half away from zero; |v| < 2^62 in every use. */
+static inline int64_t mirosot_inline_rshift_round(int64_t v, int s)
+{
+    const int64_t half = INT64_C(1) << (s - 1);
+    return v >= 0 ? (v + half) >> s : -((-v + half) >> s);
+}
+
+static inline q16_t mirosot_inline_add(q16_t a, q16_t b) { return mirosot_inline_sat((int64_t)a + b); }
+static inline q16_t mirosot_inline_sub(q16_t a, q16_t b) { return mirosot_inline_sat((int64_t)a - b); }
+static inline q16_t mirosot_inline_neg(q16_t a) { return mirosot_inline_sat(-(int64_t)a); }
+static inline q16_t mirosot_inline_abs(q16_t a) { return a < 0 ? mirosot_inline_neg(a) : a; }
+
+static inline q16_t mirosot_inline_clamp(q16_t x, q16_t lo, q16_t hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+static inline q16_t mirosot_inline_mul(q16_t a, q16_t b)
+{
+    return mirosot_inline_sat(mirosot_inline_rshift_round((int64_t)a * b, 16));
+}
+
+#ifndef MIROSOT_FIXED_C
+#define q16_sat(x) mirosot_inline_sat(x)
+#define q16_add(a, b) mirosot_inline_add((a), (b))
+#define q16_sub(a, b) mirosot_inline_sub((a), (b))
+#define q16_neg(a) mirosot_inline_neg(a)
+#define q16_abs(a) mirosot_inline_abs(a)
+#define q16_clamp(x, lo, hi) mirosot_inline_clamp((x), (lo), (hi))
+#define q16_mul(a, b) mirosot_inline_mul((a), (b))
+#endif
+
 #endif

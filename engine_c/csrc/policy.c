@@ -76,11 +76,58 @@ static void rule_sums(const mirosot_tables_t *t, int32_t rule, const int32_t *in
     q_out[5] = round_q32(acc5);
 }
 
+/* One action row of Eq 13 over contiguous weights, in unsigned arithmetic: with w >= 0,
+ * w * q = w * (q + 2^31) - 2^31 * w, and the sum of w * (q + 2^31) (each < 2^49) is exact
+ * in uint64; the signed total is then exact too (|total| < 2^55). */
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("tree-vectorize", "vect-cost-model=dynamic")))
+#endif
+static int64_t row_sum(const uint8_t *row, const uint32_t *w, int32_t n, uint64_t w_sum)
+{
+    uint64_t acc = 0;
+    int32_t i;
+    for (i = 0; i < n; i++) {
+        uint32_t u;
+        memcpy(&u, row + 4 * i, sizeof u);
+        acc += (uint64_t)w[i] * (u ^ 0x80000000u);
+    }
+    return (int64_t)(acc - (w_sum << 31));
+}
+
+/* The sum of the weights when every one is >= 0 (products of posteriors always are),
+ * else -1: then only the signed sums of rule_sums apply. */
+static int64_t weight_sum(const q16_t *weights, int32_t n_weights)
+{
+    int64_t sum = 0;
+    int32_t i;
+    for (i = 0; i < n_weights; i++) {
+        if (weights[i] < 0) return -1;
+        sum += weights[i];
+    }
+    return sum;
+}
+
+/* Eq 13 over all the weights, given w_sum = weight_sum(weights, n_weights) */
+static void rule_q_dense(const mirosot_tables_t *t, int32_t rule, const q16_t *weights,
+                         int32_t n_weights, int64_t w_sum, q16_t q_out[6])
+{
+    const uint8_t *base = t->bytes + t->q_offset + 4u * (uint32_t)rule * (uint32_t)t->n_joint;
+    const uint32_t *w = (const uint32_t *)(const void *)weights; /* the same bits, all >= 0 */
+    int32_t a;
+    if (w_sum < 0) {
+        rule_sums(t, rule, NULL, weights, n_weights, n_weights, q_out);
+        return;
+    }
+    for (a = 0; a < MIROSOT_N_ACTIONS; a++)
+        q_out[a] = round_q32(row_sum(base + 4u * (uint32_t)(a * n_weights), w, n_weights,
+                                     (uint64_t)w_sum));
+}
+
 /* Eq 13 for one rule: q_out[a1 - 1] = sum_k W[k] q(rule, (a1 - 1) * 6^m + k) */
 void mirosot_policy_rule_q(const mirosot_tables_t *t, int32_t rule, const q16_t *weights,
                            int32_t n_weights, q16_t q_out[6])
 {
-    rule_sums(t, rule, NULL, weights, n_weights, n_weights, q_out);
+    rule_q_dense(t, rule, weights, n_weights, weight_sum(weights, n_weights), q_out);
 }
 
 /* Eq 13 over the non-zero weights only: the same exact sum as mirosot_policy_rule_q */
@@ -139,13 +186,13 @@ static int32_t action_of_numerator(int64_t num, int64_t sum)
 }
 
 static void rule_q(const mirosot_tables_t *t, mirosot_policy_scratch_t *sc, int32_t j, int32_t nz,
-                   int32_t n)
+                   int32_t n, int64_t w_sum)
 {
     q16_t *q = &sc->q_rule_action[j * MIROSOT_N_ACTIONS];
     if (4 * nz <= 3 * n)
         mirosot_policy_rule_q_sparse(t, j, sc->nz_index, sc->nz_weight, nz, n, q);
     else
-        mirosot_policy_rule_q(t, j, sc->weights, n, q);
+        rule_q_dense(t, j, sc->weights, n, w_sum, q);
     sc->chosen[j] = (uint8_t)argmax6(q);
     sc->n_evaluated++;
 }
@@ -154,9 +201,10 @@ int32_t mirosot_policy_decide(const mirosot_tables_t *t, const q16_t s[6],
                               const q16_t *posteriors, mirosot_policy_scratch_t *sc)
 {
     int32_t qmax = t->params[MIROSOT_PARAM_SELECTION_MODE] != 0, j, n, nz = 0, k, i;
-    int64_t rest = 0, known = 0;
+    int64_t rest = 0, known = 0, w_sum;
     fis_fire(t, s, t->params[MIROSOT_PARAM_RULE_PRUNE], &sc->fis);
     n = mirosot_policy_weights(posteriors, t->n_joint_teammates, sc->weights);
+    w_sum = weight_sum(sc->weights, n); /* once for every rule of this decision */
     sc->n_fired = 0;
     sc->n_evaluated = 0;
     if (!mirosot_tables_has_q(t) || n * MIROSOT_N_ACTIONS != t->n_joint) {
@@ -178,7 +226,7 @@ int32_t mirosot_policy_decide(const mirosot_tables_t *t, const q16_t s[6],
         }
     }
     if (qmax || sc->fis.sum <= 0) {
-        for (i = 0; i < sc->n_fired; i++) rule_q(t, sc, sc->order[i], nz, n);
+        for (i = 0; i < sc->n_fired; i++) rule_q(t, sc, sc->order[i], nz, n, w_sum);
         if (qmax) return fis_qmax_action(&sc->fis, sc->q_rule_action, 0);
         return fis_nearest_action(fis_defuzzify(&sc->fis, sc->chosen)); /* Eq 15, Eq 26 */
     }
@@ -188,7 +236,7 @@ int32_t mirosot_policy_decide(const mirosot_tables_t *t, const q16_t s[6],
         const int32_t lo = action_of_numerator(known + rest, sc->fis.sum);
         if (lo == action_of_numerator(known + MIROSOT_N_ACTIONS * rest, sc->fis.sum)) return lo;
         j = sc->order[i];
-        rule_q(t, sc, j, nz, n);
+        rule_q(t, sc, j, nz, n, w_sum);
         known += (int64_t)sc->fis.alpha[j] * sc->chosen[j];
         rest -= sc->fis.alpha[j];
     }
