@@ -114,7 +114,7 @@ static void rule_q_dense(const mirosot_tables_t *t, int32_t rule, const q16_t *w
     const uint8_t *base = t->bytes + t->q_offset + 4u * (uint32_t)rule * (uint32_t)t->n_joint;
     const uint32_t *w = (const uint32_t *)(const void *)weights; /* the same bits, all >= 0 */
     int32_t a;
-    if (w_sum < 0) {
+    if (w_sum < 0 || n_weights < 36) { /* m < 2: six short sums in one loop cost less */
         rule_sums(t, rule, NULL, weights, n_weights, n_weights, q_out);
         return;
     }
