@@ -370,9 +370,12 @@ def test_early_exit_equals_full_marginalisation(eng, m: int, prune: float, s: li
     assert (sc.n_fired, sc.n_evaluated) == (stats["n_fired"], stats["n_evaluated"])
     assert 0 <= sc.n_evaluated <= sc.n_fired
     order = [sc.order[i] for i in range(sc.n_fired)]
-    alpha = [sc.fis.alpha[j] for j in order]
-    assert all(a >= b for a, b in zip(alpha, alpha[1:], strict=False))  # strongest first
     assert sorted(order) == [j for j in range(729) if sc.fis.alpha[j]]
+    # the marginalised rules first, strongest first (ties: lower index), and none of the
+    # rules left (kept in heap order) comes before them
+    key = [(-sc.fis.alpha[j], j) for j in order]
+    done, left = key[: sc.n_evaluated], key[sc.n_evaluated:]
+    assert done == sorted(done) and (not done or not left or max(done) < min(left))
 
 
 def test_early_exit_skips_rules_on_the_default_rule_base(eng) -> None:

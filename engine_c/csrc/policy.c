@@ -152,31 +152,40 @@ static int before(const q30_t *alpha, int32_t a, int32_t b)
     return alpha[a] > alpha[b] || (alpha[a] == alpha[b] && a < b);
 }
 
-/* restore the heap property below root in idx[0..end): the last of before() on top */
-static void sift_down(const q30_t *alpha, int32_t *idx, int32_t root, int32_t end)
+/* A heap of the fired rules with the strongest on top (before() ties: lower index), kept
+ * in idx[0..n) back to front: heap node h lives at idx[n - 1 - h]. Popping moves the top
+ * to idx[n - size], so the k-th pop lands at idx[k - 1] and idx[0..k) is the k strongest
+ * in order - only as many rules are ordered as the early exit marginalises. */
+static int32_t *node(int32_t *idx, int32_t n, int32_t h) { return &idx[n - 1 - h]; }
+
+static void sift_down(const q30_t *alpha, int32_t *idx, int32_t n, int32_t root, int32_t size)
 {
     int32_t child;
-    while ((child = 2 * root + 1) < end) {
-        if (child + 1 < end && before(alpha, idx[child], idx[child + 1])) child++;
-        if (!before(alpha, idx[root], idx[child])) return;
-        const int32_t tmp = idx[root];
-        idx[root] = idx[child];
-        idx[child] = tmp;
+    while ((child = 2 * root + 1) < size) {
+        if (child + 1 < size && before(alpha, *node(idx, n, child + 1), *node(idx, n, child)))
+            child++;
+        if (!before(alpha, *node(idx, n, child), *node(idx, n, root))) return;
+        const int32_t tmp = *node(idx, n, root);
+        *node(idx, n, root) = *node(idx, n, child);
+        *node(idx, n, child) = tmp;
         root = child;
     }
 }
 
-/* Heap sort of idx[0..n) into the order of before() (no recursion, O(n log n)). */
-static void sort_by_strength(const q30_t *alpha, int32_t *idx, int32_t n)
+static void heap_build(const q30_t *alpha, int32_t *idx, int32_t n)
 {
-    int32_t i;
-    for (i = n / 2 - 1; i >= 0; i--) sift_down(alpha, idx, i, n);
-    for (i = n - 1; i > 0; i--) {
-        const int32_t tmp = idx[0];
-        idx[0] = idx[i];
-        idx[i] = tmp;
-        sift_down(alpha, idx, 0, i);
-    }
+    int32_t h;
+    for (h = n / 2 - 1; h >= 0; h--) sift_down(alpha, idx, n, h, n);
+}
+
+/* Pop the strongest of the size rules left into idx[n - size]; returns it. */
+static int32_t heap_pop(const q30_t *alpha, int32_t *idx, int32_t n, int32_t size)
+{
+    const int32_t top = *node(idx, n, 0);
+    *node(idx, n, 0) = *node(idx, n, size - 1);
+    *node(idx, n, size - 1) = top; /* = idx[n - size] */
+    sift_down(alpha, idx, n, 0, size - 1);
+    return top;
 }
 
 /* Eq 15 (as fis_defuzzify, from raw strengths) then Eq 26, for a numerator num */
@@ -230,12 +239,12 @@ int32_t mirosot_policy_decide(const mirosot_tables_t *t, const q16_t s[6],
         if (qmax) return fis_qmax_action(&sc->fis, sc->q_rule_action, 0);
         return fis_nearest_action(fis_defuzzify(&sc->fis, sc->chosen)); /* Eq 15, Eq 26 */
     }
-    sort_by_strength(sc->fis.alpha, sc->order, sc->n_fired);
+    heap_build(sc->fis.alpha, sc->order, sc->n_fired);
     for (i = 0; i < sc->n_fired; i++) {
         /* the rules left move Eq 15's numerator within [known + rest, known + 6 rest] */
         const int32_t lo = action_of_numerator(known + rest, sc->fis.sum);
         if (lo == action_of_numerator(known + MIROSOT_N_ACTIONS * rest, sc->fis.sum)) return lo;
-        j = sc->order[i];
+        j = heap_pop(sc->fis.alpha, sc->order, sc->n_fired, sc->n_fired - i); /* = order[i] */
         rule_q(t, sc, j, nz, n, w_sum);
         known += (int64_t)sc->fis.alpha[j] * sc->chosen[j];
         rest -= sc->fis.alpha[j];
