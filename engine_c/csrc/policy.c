@@ -84,11 +84,13 @@ __attribute__((optimize("tree-vectorize", "vect-cost-model=dynamic")))
 #endif
 static int64_t row_sum(const uint8_t *row, const uint32_t *w, int32_t n, uint64_t w_sum)
 {
+    const size_t count = n > 0 ? (size_t)n : 0u;
     uint64_t acc = 0;
-    int32_t i;
-    for (i = 0; i < n; i++) {
+    size_t i; /* not int32_t: with -fwrapv (Python's CFLAGS) 4 * i may wrap, the addresses
+               * are then not provably linear and the loop was not vectorised (p99 +80 %) */
+    for (i = 0; i < count; i++) {
         uint32_t u;
-        memcpy(&u, row + 4 * i, sizeof u);
+        memcpy(&u, row + 4u * i, sizeof u);
         acc += (uint64_t)w[i] * (u ^ 0x80000000u);
     }
     return (int64_t)(acc - (w_sum << 31));
