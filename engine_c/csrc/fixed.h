@@ -51,7 +51,9 @@ q30_t q30_mul_q16(q30_t a, q16_t b);          /* Q30 * Q16 -> Q30, half away fro
  * functions: every file of the engine calls them inline through the macros below
  * (a call across files cost more than the addition it made), and fixed.c gives
  * each its external definition (for cffi and other programs) by calling the same
- * inline function. */
+ * inline function. Not on a Cortex-M: there a call is cheap and inlining every call
+ * site grew the engine's flash from 24 to 38 KB (-O2), which a small instruction
+ * cache in front of slow flash pays for. */
 static inline q16_t mirosot_inline_sat(int64_t x)
 {
     return x > INT32_MAX ? INT32_MAX : (x < INT32_MIN ? INT32_MIN : (q16_t)x);
@@ -79,7 +81,7 @@ static inline q16_t mirosot_inline_mul(q16_t a, q16_t b)
     return mirosot_inline_sat(mirosot_inline_rshift_round((int64_t)a * b, 16));
 }
 
-#ifndef MIROSOT_FIXED_C
+#if !defined(MIROSOT_FIXED_C) && !(defined(__ARM_ARCH_PROFILE) && __ARM_ARCH_PROFILE == 'M')
 #define q16_sat(x) mirosot_inline_sat(x)
 #define q16_add(a, b) mirosot_inline_add((a), (b))
 #define q16_sub(a, b) mirosot_inline_sub((a), (b))
