@@ -284,34 +284,47 @@ void pnn_posteriors(const mirosot_tables_t *t, const q16_t *joint, q16_t *post)
 typedef char pnn_dim_is_four_agents_by_inputs[MIROSOT_PNN_DIM == MIROSOT_N_AGENTS * MIROSOT_N_INPUTS &&
                                               MIROSOT_N_AGENTS == 4 ? 1 : -1];
 
+/* The four players against one block of a row: acc[p] += |s_p,i - w_i|^2 over the six
+ * components, st holding the clamped states transposed (st[i * 4 + p] = s_p,i). Both sides
+ * are in [0, Q16_ONE], so |d| <= 2^16 and each square is exact in uint64 (|d| as uint32
+ * times itself); in this shape gcc vectorises the four players (SSE2 pmuludq, inlined in
+ * team_row_distances) on x86 and keeps scalar code on a Cortex-M or under
+ * -mgeneral-regs-only. */
+static void block_distances(const int32_t *st, const int32_t *w, uint64_t *acc)
+{
+    size_t i, p; /* size_t: linear addresses under -fwrapv too */
+    for (p = 0; p < (size_t)MIROSOT_N_AGENTS; p++) acc[p] = 0;
+    for (i = 0; i < (size_t)MIROSOT_N_INPUTS; i++) {
+        for (p = 0; p < (size_t)MIROSOT_N_AGENTS; p++) {
+            const int32_t d = st[i * (size_t)MIROSOT_N_AGENTS + p] - w[i];
+            const uint32_t ad = (uint32_t)(d < 0 ? -d : d);
+            acc[p] += (uint64_t)ad * ad;
+        }
+    }
+}
+
 /* One stored row against the four agents' joint states. With D[p][b] = ||s_p - w_b||^2
  * (player p's clamped state against the row's block b), agent a's joint state puts s_a
  * in block 0 and each other player p in block p + 1 (p < a) or p (p > a), so its d2 is
  * D[a][0] + sum_{p != a} D[p][slot]: the same 24 exact squares as sq_distance_row,
- * summed in another order (exact int64, so the same integer). */
-static void team_row_distances(const q16_t *s, const q16_t *row, int64_t *d2)
+ * summed in another order (exact integers, so the same integer). st: the four players'
+ * clamped states transposed (block_distances). */
+#if defined(__GNUC__) && !defined(__clang__)
+__attribute__((optimize("tree-vectorize", "vect-cost-model=dynamic")))
+#endif
+static void team_row_distances(const int32_t *st, const q16_t *row, int64_t *d2)
 {
     int64_t dist[MIROSOT_N_AGENTS][MIROSOT_N_AGENTS];
-    q16_t w[MIROSOT_PNN_DIM];
+    int32_t w[MIROSOT_PNN_DIM];
     for (int i = 0; i < MIROSOT_PNN_DIM; i++) {
-        w[i] = (q16_t)unit(row[i]); /* once per row, not once per agent */
+        w[i] = (int32_t)unit(row[i]); /* once per row, not once per agent */
     }
     for (int b = 0; b < MIROSOT_N_AGENTS; b++) {
-        /* the four players against block b: four independent sums per component */
-        int64_t a0 = 0, a1 = 0, a2 = 0, a3 = 0;
-        for (int i = 0; i < MIROSOT_N_INPUTS; i++) {
-            const int64_t wi = w[b * MIROSOT_N_INPUTS + i];
-            const int64_t d0 = s[i] - wi, d1 = s[MIROSOT_N_INPUTS + i] - wi;
-            const int64_t d2_ = s[2 * MIROSOT_N_INPUTS + i] - wi, d3 = s[3 * MIROSOT_N_INPUTS + i] - wi;
-            a0 += d0 * d0;
-            a1 += d1 * d1;
-            a2 += d2_ * d2_;
-            a3 += d3 * d3;
+        uint64_t acc[MIROSOT_N_AGENTS];
+        block_distances(st, &w[b * MIROSOT_N_INPUTS], acc);
+        for (int p = 0; p < MIROSOT_N_AGENTS; p++) {
+            dist[p][b] = (int64_t)acc[p]; /* <= 6 * 2^32 */
         }
-        dist[0][b] = a0;
-        dist[1][b] = a1;
-        dist[2][b] = a2;
-        dist[3][b] = a3;
     }
     for (int a = 0; a < MIROSOT_N_AGENTS; a++) {
         int64_t acc = dist[a][0];
@@ -327,12 +340,16 @@ static void team_row_distances(const q16_t *s, const q16_t *row, int64_t *d2)
 void pnn_posteriors_team(const mirosot_tables_t *t, const q16_t *s_all, q16_t *post)
 {
     const int64_t den = two_sigma_sq(t->params[MIROSOT_PARAM_PNN_SIGMA]);
-    q16_t s[MIROSOT_PNN_DIM], w[MIROSOT_PNN_DIM];
+    q16_t w[MIROSOT_PNN_DIM];
+    int32_t st[MIROSOT_PNN_DIM]; /* st[i * 4 + p] = player p's clamped s_i */
     int64_t d2[MAX_SAMPLES][MIROSOT_N_AGENTS];
     int64_t d2_min[MIROSOT_N_AGENTS];
     int32_t any = 0, used = 0;
-    for (int i = 0; i < MIROSOT_PNN_DIM; i++) {
-        s[i] = (q16_t)unit(s_all[i]); /* the joint states are permutations of s_all */
+    for (int p = 0; p < MIROSOT_N_AGENTS; p++) {
+        for (int i = 0; i < MIROSOT_N_INPUTS; i++) {
+            /* the joint states are permutations of s_all */
+            st[i * MIROSOT_N_AGENTS + p] = (int32_t)unit(s_all[p * MIROSOT_N_INPUTS + i]);
+        }
     }
     for (int a = 0; a < MIROSOT_N_AGENTS; a++) {
         d2_min[a] = INT64_MAX;
@@ -344,7 +361,7 @@ void pnn_posteriors_team(const mirosot_tables_t *t, const q16_t *s_all, q16_t *p
         const int32_t contributes = n > 0 && prior_loss(t, k) > 0;
         for (int32_t j = 0; contributes && j < n && used < MAX_SAMPLES; j++) {
             mirosot_tables_sample_row(t, k, j, w);
-            team_row_distances(s, w, d2[used]);
+            team_row_distances(st, w, d2[used]);
             for (int a = 0; a < MIROSOT_N_AGENTS; a++) {
                 if (d2[used][a] < d2_min[a]) {
                     d2_min[a] = d2[used][a];
