@@ -42,7 +42,7 @@ fi
 echo "== golden vectors from the x86 engine and decoder =="
 "$PY" tests/cortex_m/make_vectors.py "$VEC"
 echo "== cross builds (make -C engine_c cortex-m) and the test programs =="
-make -s -C engine_c cortex-m
+make -s -j2 -C engine_c cortex-m
 make -s -C engine_c/cortex_m harness VEC="$VEC"
 
 status=0
