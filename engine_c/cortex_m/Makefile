@@ -78,7 +78,7 @@ libs footprint: $(OUT)/m3-O2/checked $(OUT)/m4-O2/checked $(OUT)/m3-Os/checked $
 
 # The test programs: -O2, as the x86 build they are compared with.
 define harness_rules
-$(OUT)/$(1)-O2/vectors.o: vectors.S $(VEC)/vectors.h $(VEC)/team0.bin $(VEC)/team1.bin $(VEC)/team2.bin \
+$(OUT)/$(1)-O2/vectors.o: vectors.S $(VEC)/vectors.h $(VEC)/team0.bin $(VEC)/team1.bin $(VEC)/team2.bin $(VEC)/team3.bin \
 		$(VEC)/frames.bin $(VEC)/mutations.bin $(VEC)/radio.bin
 	$(CC) $(CPU_$(1)) -c -Wa,-I$(VEC) $$< -o $$@
 $(OUT)/$(1)-O2/harness/%.o: %.c $(HEADERS) $(VEC)/vectors.h

@@ -17,7 +17,7 @@
 #define CORE "cortex-m3"
 #endif
 
-#define N_TEAMS 3 /* vectors.S holds team0..team2 */
+#define N_TEAMS 4 /* vectors.S holds team0..team3 */
 typedef char vec_team_count_check[VEC_N_TEAMS == N_TEAMS ? 1 : -1];
 
 static sink_t results, costs;
@@ -35,6 +35,10 @@ const uint8_t *harness_team(uint32_t team, uint32_t *len)
     if (team == 2u) {
         *len = (uint32_t)(vec_team2_end - vec_team2);
         return vec_team2;
+    }
+    if (team == 3u) {
+        *len = (uint32_t)(vec_team3_end - vec_team3);
+        return vec_team3;
     }
     *len = 0u;
     return 0;

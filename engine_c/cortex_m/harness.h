@@ -9,7 +9,7 @@
 #include "sink.h"
 
 extern const uint8_t vec_team0[], vec_team0_end[], vec_team1[], vec_team1_end[];
-extern const uint8_t vec_team2[], vec_team2_end[];
+extern const uint8_t vec_team2[], vec_team2_end[], vec_team3[], vec_team3_end[];
 extern const uint8_t vec_frames[], vec_frames_end[];
 extern const uint8_t vec_mutations[], vec_mutations_end[];
 extern const uint8_t vec_radio[], vec_radio_end[];

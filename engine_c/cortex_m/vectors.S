@@ -12,6 +12,7 @@
     blob vec_team0, "team0.bin"
     blob vec_team1, "team1.bin"
     blob vec_team2, "team2.bin"
+    blob vec_team3, "team3.bin"
     blob vec_frames, "frames.bin"
     blob vec_mutations, "mutations.bin"
     blob vec_radio, "radio.bin"

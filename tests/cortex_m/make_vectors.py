@@ -4,12 +4,14 @@ the x86 engine and decoder (the cffi builds every other test uses).
     python tests/cortex_m/make_vectors.py OUT_DIR
 
 writes into OUT_DIR (generated at build time, never committed):
-  team0..2.bin          the three teams' tables: the shipped expert team
+  team0..3.bin          the four teams' tables: the shipped expert team
                         (engine_c/data/default.bin: one-hot q votes, m = 0), its compact
                         form (engine_c.bench.compact_tables: consequents only, no q, no
-                        PNN) and a learned full joint-q team (3 teammates, 6^4 q values
-                        per rule, PNN samples) exported from a short seeded training run
-                        (LEARNED_CONFIG, ~10 s)
+                        PNN), a learned full joint-q team (3 teammates, 6^4 q values per
+                        rule, PNN samples) exported from a short seeded training run
+                        (LEARNED_CONFIG, ~10 s), and the PC benchmark's full tables
+                        (engine_c.bench.full_tables: random q, m = 3, 64 PNN samples per
+                        class), so the PC and the Cortex-M costs are of the same tables
   frames.bin            N_FRAMES vision frames, mirosot_frame_t as 45 little-endian int32
                         words each: play, set plays, and the bad input of the engine
                         tests (unseen robots and ball, absurd coordinates, overlapping
@@ -53,7 +55,7 @@ TEAM_BUFFER_BYTES = 32768  # harness.c's copy buffer for damaged tables (team 0 
 LEARNED_CONFIG = dict(seed=3, matches=2, trials=4, trial_seconds=4.0, decision_frames=3,
                       n_joint_teammates=3, sharing_period=2, pnn_relabel_period=2,
                       eval_period=4, checkpoint_period=4, curriculum=["tier2"], workers=1)
-TEAM_NAMES = ("expert", "compact", "learned_full_m3")
+TEAM_NAMES = ("expert", "compact", "learned_full_m3", "bench_full_m3")
 
 
 # --- tables ---------------------------------------------------------------------------
@@ -365,9 +367,9 @@ def sections(teams: list[bytes], muts: list[tuple[int, int, int, int]], fr: np.n
 def main(out_dir: str) -> None:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    from engine_c.bench import compact_tables
+    from engine_c.bench import compact_tables, full_tables
 
-    teams = [engine_c.default_tables(), compact_tables(), learned_full_tables()]
+    teams = [engine_c.default_tables(), compact_tables(), learned_full_tables(), full_tables()]
     assert len(teams[0]) <= TEAM_BUFFER_BYTES
     muts = mutations(teams)
     fr = frames()
