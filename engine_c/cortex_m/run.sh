@@ -27,7 +27,7 @@ if ! command -v arm-none-eabi-gcc >/dev/null ||
 fi
 command -v qemu-system-arm >/dev/null || missing+=(qemu-system-arm)
 if [ ${#missing[@]} -gt 0 ]; then
-    echo "cortex-m: installing ${missing[*]}"
+    echo "cortex-m: missing ${missing[*]}: installing them with apt-get"
     if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null &&
        { apt-get install -y -q "${missing[@]}" >/dev/null 2>&1 ||
          { apt-get update -q >/dev/null 2>&1 && apt-get install -y -q "${missing[@]}" >/dev/null 2>&1; }; }; then
