@@ -287,9 +287,8 @@ typedef char pnn_dim_is_four_agents_by_inputs[MIROSOT_PNN_DIM == MIROSOT_N_AGENT
 /* The four players against one block of a row: acc[p] += |s_p,i - w_i|^2 over the six
  * components, st holding the clamped states transposed (st[i * 4 + p] = s_p,i). Both sides
  * are in [0, Q16_ONE], so |d| <= 2^16 and each square is exact in uint64 (|d| as uint32
- * times itself); in this shape gcc vectorises the four players (SSE2 pmuludq, inlined in
- * team_row_distances) on x86 and keeps scalar code on a Cortex-M or under
- * -mgeneral-regs-only. */
+ * times itself); in this shape (constant counts) gcc -O2 vectorises the four players
+ * (SSE2 pmuludq) on x86 and keeps scalar code on a Cortex-M or under -mgeneral-regs-only. */
 static void block_distances(const int32_t *st, const int32_t *w, uint64_t *acc)
 {
     size_t i, p; /* size_t: linear addresses under -fwrapv too */
@@ -309,9 +308,6 @@ static void block_distances(const int32_t *st, const int32_t *w, uint64_t *acc)
  * D[a][0] + sum_{p != a} D[p][slot]: the same 24 exact squares as sq_distance_row,
  * summed in another order (exact integers, so the same integer). st: the four players'
  * clamped states transposed (block_distances). */
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((optimize("tree-vectorize", "vect-cost-model=dynamic")))
-#endif
 static void team_row_distances(const int32_t *st, const q16_t *row, int64_t *d2)
 {
     int64_t dist[MIROSOT_N_AGENTS][MIROSOT_N_AGENTS];

@@ -78,22 +78,28 @@ static void rule_sums(const mirosot_tables_t *t, int32_t rule, const int32_t *in
 
 /* One action row of Eq 13 over contiguous weights, in unsigned arithmetic: with w >= 0,
  * w * q = w * (q + 2^31) - 2^31 * w, and the sum of w * (q + 2^31) (each < 2^49) is exact
- * in uint64; the signed total is then exact too (|total| < 2^55). */
-#if defined(__GNUC__) && !defined(__clang__)
-__attribute__((optimize("tree-vectorize", "vect-cost-model=dynamic")))
-#endif
-static int64_t row_sum(const uint8_t *row, const uint32_t *w, int32_t n, uint64_t w_sum)
+ * in uint64; the signed total is then exact too (|total| < 2^55). A size_t index: with
+ * -fwrapv (Python's CFLAGS) an int32 one made the addresses not provably linear. */
+static inline int64_t row_sum_n(const uint8_t *row, const uint32_t *w, size_t n, uint64_t w_sum)
 {
-    const size_t count = n > 0 ? (size_t)n : 0u;
     uint64_t acc = 0;
-    size_t i; /* not int32_t: with -fwrapv (Python's CFLAGS) 4 * i may wrap, the addresses
-               * are then not provably linear and the loop was not vectorised (p99 +80 %) */
-    for (i = 0; i < count; i++) {
+    size_t i;
+    for (i = 0; i < n; i++) {
         uint32_t u;
         memcpy(&u, row + 4u * i, sizeof u);
         acc += (uint64_t)w[i] * (u ^ 0x80000000u);
     }
     return (int64_t)(acc - (w_sum << 31));
+}
+
+/* The row sum for the counts m >= 2 gives as constants, which gcc -O2 vectorises on x86
+ * (SSE2 pmuludq; its cheap cost model takes loops of a known count), scalar on a
+ * Cortex-M and under -mgeneral-regs-only. */
+static int64_t row_sum(const uint8_t *row, const uint32_t *w, int32_t n, uint64_t w_sum)
+{
+    if (n == 216) return row_sum_n(row, w, 216u, w_sum); /* m = 3 */
+    if (n == 36) return row_sum_n(row, w, 36u, w_sum);   /* m = 2 */
+    return row_sum_n(row, w, n > 0 ? (size_t)n : 0u, w_sum);
 }
 
 /* The sum of the weights when every one is >= 0 (products of posteriors always are),
