@@ -5,8 +5,8 @@
 #   2. golden vectors and the x86 results (tests/cortex_m/make_vectors.py, ~10 s);
 #   3. make -C engine_c cortex-m (cross builds + checks) and the QEMU test programs;
 #   4. run them on mps2-an385 (Cortex-M3) and mps2-an386 (Cortex-M4) under -icount shift=0,
-#      each comparing its results with the x86 CRCs compiled in; compare.py then compares
-#      every result word and names the first difference; cost.py summarises the costs.
+#      side by side, each comparing its results with the x86 CRCs compiled in; compare.py
+#      then compares every result word and names the first difference; cost.py sums up.
 # Usage (from anywhere): engine_c/cortex_m/run.sh [--json OUT.json]   PYTHON=... to pick the
 # interpreter (default: the repo's .venv). Exit status 0 only when both targets match.
 set -euo pipefail
@@ -46,15 +46,23 @@ make -s -j2 -C engine_c cortex-m
 make -s -C engine_c/cortex_m harness VEC="$VEC"
 
 status=0
-for target in m3:mps2-an385 m4:mps2-an386; do
+TARGETS="m3:mps2-an385 m4:mps2-an386"
+for target in $TARGETS; do  # both cores at once (two CPUs), each with its own log
+    core=${target%%:*} board=${target#*:}
+    rm -f "$BUILD/$core-O2"/{cortex_m_out.bin,cortex_m_cost.bin,qemu.log,qemu.status}
+    # semihosting files open in QEMU's working directory: the core's build directory
+    (cd "$BUILD/$core-O2" && timeout 120 qemu-system-arm -M "$board" -nographic \
+        -monitor none -serial none -semihosting-config enable=on,target=native \
+        -icount shift=0,align=off,sleep=off -kernel harness.elf > qemu.log 2>&1;
+     echo $? > qemu.status) &
+done
+wait
+for target in $TARGETS; do
     core=${target%%:*} board=${target#*:}
     echo "== $core on QEMU $board =="
-    rm -f "$BUILD/$core-O2/cortex_m_out.bin" "$BUILD/$core-O2/cortex_m_cost.bin"
-    # semihosting files open in QEMU's working directory: the core's build directory
-    if ! (cd "$BUILD/$core-O2" && timeout 120 qemu-system-arm -M "$board" -nographic \
-            -monitor none -serial none -semihosting-config enable=on,target=native \
-            -icount shift=0,align=off,sleep=off -kernel harness.elf); then
-        echo "cortex-m: the $core test program failed (exit status above)"
+    cat "$BUILD/$core-O2/qemu.log"
+    if [ "$(cat "$BUILD/$core-O2/qemu.status")" != 0 ]; then
+        echo "cortex-m: the $core test program failed (exit status $(cat "$BUILD/$core-O2/qemu.status"))"
         status=1
     fi
     "$PY" tests/cortex_m/compare.py "$VEC" "$BUILD/$core-O2/cortex_m_out.bin" "$core" || status=1
