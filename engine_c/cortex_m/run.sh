@@ -51,10 +51,11 @@ for target in $TARGETS; do  # both cores at once (two CPUs), each with its own l
     core=${target%%:*} board=${target#*:}
     rm -f "$BUILD/$core-O2"/{cortex_m_out.bin,cortex_m_cost.bin,qemu.log,qemu.status}
     # semihosting files open in QEMU's working directory: the core's build directory
-    (cd "$BUILD/$core-O2" && timeout 120 qemu-system-arm -M "$board" -nographic \
-        -monitor none -serial none -semihosting-config enable=on,target=native \
-        -icount shift=0,align=off,sleep=off -kernel harness.elf > qemu.log 2>&1;
-     echo $? > qemu.status) &
+    (cd "$BUILD/$core-O2"; rc=0
+     timeout 120 qemu-system-arm -M "$board" -nographic -monitor none -serial none \
+        -semihosting-config enable=on,target=native -icount shift=0,align=off,sleep=off \
+        -kernel harness.elf > qemu.log 2>&1 || rc=$?
+     echo $rc > qemu.status) &
 done
 wait
 for target in $TARGETS; do
