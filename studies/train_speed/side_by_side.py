@@ -4,6 +4,8 @@
     (cd ../old && ../main/.venv/bin/python setup.py -q build_ext --inplace)
     .venv/bin/python studies/train_speed/side_by_side.py --old ../old \
         --out studies/train_speed/record_1ec0874.json
+    .venv/bin/python studies/train_speed/side_by_side.py --attach \
+        studies/train_speed/record_1ec0874.json --bench benchmarks   # into train.json/.md
 
 Each measurement is a child process with the build's tree first on PYTHONPATH (checked:
 the child reports where host_trainer came from): a run of 2 rollout workers
@@ -64,14 +66,44 @@ def measure(tree: Path, m: int, matches: int, trials: int) -> dict[str, object]:
     return rec
 
 
+def attach(record_path: Path, bench_dir: Path, baseline: str = "1ec0874") -> None:
+    """Add the record as `side_by_side` to bench_dir/train.json and rewrite train.md."""
+    from host_trainer.bench import markdown
+
+    rec = json.loads(record_path.read_text())
+    med = rec["median_match_frames_per_s"]
+    rows = ["| build, m, batch | match frames / s (median, wall clock, 2 workers) |",
+            "|---|---|"] + [f"| {k} | {v:.0f} |" for k, v in sorted(med.items())]
+    ratio = rec["ratio_new_over_old_best"]
+    text = "\n".join(rows) + (
+        f"\n\nRatio of the best batch of each build: **m = 1: {ratio['1']:.2f}x, m = 3: "
+        f"{ratio['3']:.2f}x** ({rec['rounds']} rounds x {rec['trials_per_measurement']} "
+        f"timed trials per measurement, the builds alternating; {rec['cpu']}, "
+        f"{rec['nproc']} CPUs, load average {rec['load_average_at_end']:.1f} at the end: "
+        "the machine was shared with other engineers' work; "
+        f"{record_path.as_posix()}, made by studies/train_speed/side_by_side.py).")
+    train_json = bench_dir / "train.json"
+    result = json.loads(train_json.read_text())
+    result["side_by_side"] = {"baseline": baseline, "text": text, "record": rec}
+    train_json.write_text(json.dumps(result, indent=1, sort_keys=True) + "\n")
+    (bench_dir / "train.md").write_text(markdown(result))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--old", type=Path, required=True, help="the earlier build's tree")
+    ap.add_argument("--attach", type=Path, help="a record to add to --bench DIR/train.json")
+    ap.add_argument("--bench", type=Path, default=Path("benchmarks"))
+    ap.add_argument("--old", type=Path, help="the earlier build's tree")
     ap.add_argument("--new", type=Path, default=Path(__file__).resolve().parents[2])
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--trials", type=int, default=2)
-    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--out", type=Path)
     args = ap.parse_args()
+    if args.attach is not None:
+        attach(args.attach, args.bench)
+        return 0
+    if args.old is None or args.out is None:
+        ap.error("--old and --out are needed for a measurement")
     plan = [("old", 1, 16), ("old", 1, 64), ("new", 1, 256),
             ("old", 3, 16), ("old", 3, 64), ("new", 3, 256)]
     rates: dict[str, list[float]] = {}
