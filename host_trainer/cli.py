@@ -40,8 +40,10 @@ def _train(args: argparse.Namespace) -> int:
 
     try:
         cfg = TrainConfig.from_toml(args.config)
-        trainer = run_training(cfg, args.out, resume=args.resume, progress=not args.no_progress,
-                               ray_address=args.ray)
+        with _TrainLog(args.out, getattr(args, "command_line", "")) as log:
+            trainer = run_training(cfg, args.out, resume=args.resume,
+                                   progress=not args.no_progress, ray_address=args.ray)
+            log.trials = trainer.trial
     except (ValueError, RuntimeError) as err:
         print(f"mirosot train: {err}", file=sys.stderr)
         return 2
@@ -50,6 +52,41 @@ def _train(args: argparse.Namespace) -> int:
           f"win rate {last.get('win_rate', float('nan')):.2f}, "
           f"prediction accuracy {last.get('prediction_accuracy', float('nan'))}")
     return 0
+
+
+class _TrainLog:
+    """Appends this invocation of `mirosot train` to the run's train_command.json
+    (host_trainer.report.TRAIN_LOG): the command, when it started, its wall-clock seconds
+    and the trials done at its end - if the training finished."""
+
+    def __init__(self, out: str, command: str) -> None:
+        from pathlib import Path
+
+        self.path = Path(out)
+        self.command = command
+        self.trials: int | None = None
+
+    def __enter__(self) -> _TrainLog:
+        import datetime
+        import time
+
+        self.t0 = time.monotonic()
+        self.started = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%d %H:%M:%S UTC")
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        import json
+        import time
+
+        from host_trainer.report import TRAIN_LOG, train_log
+
+        if exc[0] is not None or self.trials is None:
+            return
+        entries = train_log(self.path)
+        entries.append({"command": self.command, "started": self.started,
+                        "seconds": round(time.monotonic() - self.t0, 1),
+                        "trials": self.trials})
+        (self.path / TRAIN_LOG).write_text(json.dumps(entries, indent=1) + "\n")
 
 
 def _default_team(args: argparse.Namespace) -> int:
@@ -136,6 +173,11 @@ def _register_export_eval(commands: Any) -> None:
     rp.add_argument("--matches", type=int, default=4, help="evaluation matches per tier")
     rp.add_argument("--seconds", type=float, default=None, help="match seconds (default full)")
     rp.add_argument("--seed", type=int, default=0)
+    rp.add_argument("--references", default="all",
+                    help="opponents the two references (the untrained start, the shipped "
+                         "default team) play on the same seeds: as --opponent of eval, or ''")
+    rp.add_argument("--workers", type=int, default=0,
+                    help="processes for the matches (0 = every core; the result is the same)")
     rp.set_defaults(func=_report)
 
 
@@ -203,7 +245,8 @@ def _report(args: argparse.Namespace) -> int:
 
     try:
         path = write_report(args.run, args.out, matches=args.matches, seconds=args.seconds,
-                            seed=args.seed)
+                            seed=args.seed, references=args.references, workers=args.workers,
+                            command=getattr(args, "command_line", ""))
     except (ValueError, TableError, OSError) as err:
         print(f"mirosot report: {err}", file=sys.stderr)
         return 2

@@ -164,16 +164,21 @@ def play_evaluation(tables: bytes, opponent: str, matches: int, seed: int,
 
 
 def play_opponents(tables: bytes, opponents: list[str], matches: int, seed: int,
-                   seconds: float | None = None, workers: int = 0) -> dict[str, OpponentRun]:
+                   seconds: float | None = None, workers: int = 0,
+                   record: str | None = None) -> dict[str, OpponentRun]:
     """Every opponent's `matches` matches planned together, in mixed batches over
     `workers` processes (host_trainer/match_pool.py); the same numbers as one opponent
-    at a time."""
+    at a time. `record` = an opponent whose match 0 is recorded (for a replay)."""
     secs = _check_run(matches, seconds)
-    results = play_plan(tables, plan(opponents, matches), seed, secs, workers)
+    if record is not None and record not in opponents:
+        raise ValueError(f"record: {record!r} is not among the opponents {opponents}")
+    results = play_plan(tables, plan(opponents, matches), seed, secs, workers,
+                        record=(record, 0) if record is not None else None)
     runs = {}
     for name in opponents:
         numbers = merge(results, name)
-        runs[name] = OpponentRun(opponent_metrics(tables, numbers), numbers.log)
+        runs[name] = OpponentRun(opponent_metrics(tables, numbers), numbers.log,
+                                 numbers.recording if name == record else None)
     return runs
 
 

@@ -3,58 +3,127 @@
 DIR/ holds:
 - `team.bin` - the run exported (full q values, host_trainer.export);
 - `eval.json` - `mirosot eval`'s JSON for these tables against every tier;
-- `quantize.json` - float-vs-fixed decision agreement over those matches;
+- `references.json` - the same JSON for two references played on the same seeds:
+  `untrained` (the run's config at trial 0, exported as the run is) and `default` (the
+  shipped team, `mirosot eval --tables default`), against `references` opponents;
+- `quantize.json` - float-vs-fixed decision agreement over the team's matches;
 - `fig7_*.png` .. `fig11_*.png` - the paper's Fig. 7-11 from the run's metrics;
-- `replay.html` - match 0 against tier1, as the C engine played it (sim.replay_html);
-- `report.md` and `report.html` - Table 1 for this run, the figures, the links.
+- `replay.html` - match 0 against tier1, as the C engine played it (sim.replay_html),
+  and `replay_poster.png`, one frame of it;
+- `report.md` (for terminals) and `report.html` (host_trainer/report_html.py: a page
+  for a browser, also on a phone).
 """
 
 from __future__ import annotations
 
 import hashlib
-import html
 import json
 from pathlib import Path
 from typing import Any
 
-from host_trainer.evaluate import TIERS, play_evaluation, table1_markdown
-from host_trainer.export import atomic_write, export_state, load_run
+import numpy as np
+
+from host_trainer.config import TrainConfig
+from host_trainer.evaluate import TIERS, play_opponents, resolve_opponents, table1_markdown
+from host_trainer.export import atomic_write, export_state, load_run, tables_from_state
 from host_trainer.float_policy import FloatPolicy
 from host_trainer.plots import load_metrics, write_plots
 from host_trainer.quantize_report import agreement_report, format_report
 
 REPLAY_FRAMES = 6000  # frames kept in the HTML replay (a full match has 36,000)
+TRAIN_LOG = "train_command.json"
+"""Written into a run directory by `mirosot train`: one entry per invocation (argv, start,
+seconds, trials before and after), so a report can name the command and its minutes."""
+REFERENCES = {"untrained": "the untrained start (this config at trial 0)",
+              "default": "the shipped default team (--tables default)"}
+PAPER_TABLE1 = {  # the paper's Table 1 (real robots), %: prediction, clear, intercept, shoot, pass
+    "Opponent 1": (86.3, 75.6, 72.2, 66.5, 56.4),
+    "Opponent 2": (90.1, 77.1, 73.1, 65.9, 56.9),
+    "Opponent 3": (84.6, 71.9, 70.6, 62.3, 58.7),
+    "Opponent 4": (85.2, 74.4, 70.2, 64.3, 59.2),
+}
+
+
+def untrained_tables(cfg: TrainConfig) -> bytes:
+    """The tables of `cfg` at trial 0 (initial q, empty PNN), exported as a run is."""
+    from host_trainer.rollout import Learner
+
+    learner = Learner(cfg)
+    data, _ = tables_from_state(cfg, learner.fq.q, learner.pnn)
+    return data
+
+
+def eval_json(tables: bytes, runs: dict[str, Any], matches: int, seed: int,
+              seconds: float | None) -> dict[str, Any]:
+    """`mirosot eval --json`'s object for played opponents (evaluate.evaluate's shape)."""
+    return {"tables_sha256": hashlib.sha256(tables).hexdigest(), "matches": matches,
+            "seed": seed, "seconds": seconds if seconds is not None else 600.0,
+            "opponents": {name: run.metrics for name, run in runs.items()}}
+
+
+def train_log(run_dir: str | Path) -> list[dict[str, Any]]:
+    """The run's `train_command.json` entries ([] if it has none, e.g. an older run)."""
+    p = Path(run_dir) / TRAIN_LOG
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except (FileNotFoundError, json.JSONDecodeError):
+        return []
+    return data if isinstance(data, list) else []
+
+
+def poster_frame(recording: Any) -> int:
+    """The frame the replay's poster shows: the first goal's, else the middle one."""
+    scores = np.asarray(recording.score).sum(axis=1)
+    goals = np.flatnonzero(scores > 0)
+    return max(0, int(goals[0]) - 30) if goals.size else len(recording) // 2
+
+
+def beats(metrics: dict[str, Any]) -> bool | None:
+    """True if the 95 % interval of the goal difference per match lies above 0, False if
+    it lies below or holds 0, None if there is no interval (fewer than 2 matches)."""
+    ci = metrics.get("goal_diff_ci95")
+    return None if ci is None else bool(ci[0] > 0.0)
 
 
 def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
-                 seconds: float | None = None, seed: int = 0) -> Path:
-    """Build the report directory (see the module docstring); returns report.md's path."""
+                 seconds: float | None = None, seed: int = 0, references: str = "all",
+                 workers: int = 0, command: str = "") -> Path:
+    """Build the report directory (see the module docstring); returns report.md's path.
+    `references` = the opponents the two references play ('' = none); `command` = the
+    command line that made the report (shown on the page)."""
+    from host_trainer.report_html import report_page
+    from sim.render import render_png
     from sim.replay_html import write_replay
 
     run = load_run(run_dir)
     rows = load_metrics(run_dir)
+    ref_opponents = resolve_opponents(references) if references else []
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tables, summary, pnn = export_state(run)  # one relabelling for the tables and the float policy
     atomic_write(out / "team.bin", tables)
-    result: dict[str, Any] = {"tables_sha256": hashlib.sha256(tables).hexdigest(),
-                              "matches": matches, "seed": seed,
-                              "seconds": seconds if seconds is not None else 600.0,
-                              "opponents": {}}
-    logs = []
-    replay_name = None
-    for tier in TIERS:
-        played = play_evaluation(tables, tier, matches, seed, seconds, record=tier == "tier1")
-        result["opponents"][tier] = played.metrics
-        logs.append(played.log)
-        if played.recording is not None and len(played.recording):
-            stride = max(1, len(played.recording) // REPLAY_FRAMES)
-            write_replay(played.recording, out / "replay.html",
-                         title=f"{Path(run_dir).name} (C engine) vs {tier}, seed {seed}",
-                         stride=stride)
-            replay_name = "replay.html"
+    runs = play_opponents(tables, list(TIERS), matches, seed, seconds, workers, record="tier1")
+    result = eval_json(tables, runs, matches, seed, seconds)
     (out / "eval.json").write_text(json.dumps(result, indent=1, sort_keys=True))
-    quant = agreement_report(FloatPolicy.from_state(run, pnn), logs)
+    refs: dict[str, Any] = {}
+    if ref_opponents:
+        for name, ref_tables in (("untrained", untrained_tables(run.config)),
+                                 ("default", _default_tables())):
+            played = play_opponents(ref_tables, ref_opponents, matches, seed, seconds, workers)
+            refs[name] = eval_json(ref_tables, played, matches, seed, seconds)
+    (out / "references.json").write_text(json.dumps(refs, indent=1, sort_keys=True))
+
+    recording = runs["tier1"].recording
+    replay = poster = None
+    if recording is not None and len(recording):
+        stride = max(1, len(recording) // REPLAY_FRAMES)
+        title = f"{Path(run_dir).name} (C engine) vs tier1, seed {seed}"
+        write_replay(recording, out / "replay.html", title=title, stride=stride)
+        k = poster_frame(recording)
+        render_png(out / "replay_poster.png", recording.robots[k], recording.ball[k],
+                   title=f"{title}, {recording.time_s[k]:.1f} s", dpi=60)
+        replay, poster = "replay.html", "replay_poster.png"
+    quant = agreement_report(FloatPolicy.from_state(run, pnn), [r.log for r in runs.values()])
     (out / "quantize.json").write_text(json.dumps(quant, indent=1, sort_keys=True))
     figures = [p.name for p in write_plots(rows, out)]
 
@@ -62,41 +131,49 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
           f"Trials trained: {run.trial} of {run.config.trials}; tables sha256 "
           f"`{result['tables_sha256']}` ({summary['bytes']} bytes, "
           f"{summary['learned_rules']} of 729 rules learned, agents' q spread "
-          f"{summary['agent_spread']:.3g}).", "",
-          f"## Table 1 ({matches} matches per opponent, "
-          f"{result['seconds']:g} s each, seed {seed}, C engine as on site)", "",
-          table1_markdown(result),
-          "Shares in %; success rates = successes / attempts in the matches "
-          "(host_trainer/attempts.py, success.py's criteria); '-' = undefined "
-          "(no attempt / no prediction).", "",
-          "## Quantisation", "", format_report(quant), "",
-          "## Learning curves (Fig. 7-11)", ""]
+          f"{summary['agent_spread']:.3g}).", ""]
+    md += _comparison_markdown(result, refs)
+    md += [f"## Table 1 ({matches} matches per opponent, "
+           f"{result['seconds']:g} s each, seed {seed}, C engine as on site)", "",
+           table1_markdown(result),
+           "Shares in %; success rates = successes / attempts in the matches "
+           "(host_trainer/attempts.py, success.py's criteria); '-' = undefined "
+           "(no attempt / no prediction).", "",
+           "## Quantisation", "", format_report(quant), "",
+           "## Learning curves (Fig. 7-11)", ""]
     md += [f"![{name}]({name})" for name in figures]
     md += ["", "## Replay", "",
-           f"[{replay_name}]({replay_name})" if replay_name else "(no frames recorded)", ""]
+           f"[{replay}]({replay})" if replay else "(no frames recorded)", ""]
     report_md = out / "report.md"
     report_md.write_text("\n".join(md), encoding="utf-8")
-    (out / "report.html").write_text(_html(md, figures, replay_name), encoding="utf-8")
+    page = report_page(run_name=Path(run_dir).name, run=run, summary=summary, result=result,
+                       references=refs, quant=quant, rows=rows, figures=figures,
+                       replay=replay, poster=poster, train_log=train_log(run_dir),
+                       command=command)
+    (out / "report.html").write_text(page, encoding="utf-8")
     return report_md
 
 
-def _html(md: list[str], figures: list[str], replay: str | None) -> str:
-    """A plain page: the Markdown lines (tables as <pre>), the figures inline."""
-    body = []
-    for line in md:
-        if line.startswith("# "):
-            body.append(f"<h1>{html.escape(line[2:])}</h1>")
-        elif line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
-        elif line.startswith("!["):
-            continue
-        elif line.startswith("|") or "\n|" in line:
-            body.append(f"<pre>{html.escape(line)}</pre>")
-        elif line.startswith("[") and replay:
-            body.append(f'<p><a href="{html.escape(replay)}">{html.escape(replay)}</a></p>')
-        elif line:
-            body.append(f"<p>{html.escape(line)}</p>")
-    body += [f'<p><img src="{html.escape(f)}" alt="{html.escape(f)}"></p>' for f in figures]
-    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-            "<title>MiroSot run report</title></head><body>\n" + "\n".join(body)
-            + "\n</body></html>\n")
+def _default_tables() -> bytes:
+    from host_trainer.evaluate import resolve_tables
+
+    return resolve_tables("default")
+
+
+def gd_text(metrics: dict[str, Any]) -> str:
+    """'+1.25 [+0.40, +2.10]': goal difference per match and its 95 % interval."""
+    ci = metrics.get("goal_diff_ci95")
+    text = f"{metrics['goal_diff_per_match']:+.2f}"
+    return text + (f" [{ci[0]:+.2f}, {ci[1]:+.2f}]" if ci is not None else "")
+
+
+def _comparison_markdown(result: dict[str, Any], refs: dict[str, Any]) -> list[str]:
+    head = "| Opponent | this run | " + " | ".join(refs) + " |"
+    lines = ["## Goal difference per match beside the references (95 % interval)", "",
+             head, "|" + "---|" * (2 + len(refs))]
+    for name, m in result["opponents"].items():
+        cells = [gd_text(m)] + [gd_text(r["opponents"][name]) if name in r["opponents"]
+                                else "-" for r in refs.values()]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return lines + ["", "References: " + "; ".join(f"{k} = {REFERENCES[k]}" for k in refs)
+                    + "; the same seeds and matches." if refs else "(no references played)", ""]
