@@ -307,14 +307,20 @@ def test_report_renders_in_chromium(report_dir: Path, tmp_path: Path, width: int
     assert rgb.std() > 0.05  # text, tables and figures, not an empty page
     # the figure of Fig. 7 or the tables reach the middle band: something drawn there
     assert rgb[800:1600].std() > 0.02
-    # the page's layout width at this window width: a copy of the page that writes
-    # document.documentElement.scrollWidth into the DOM, dumped by Chromium
+    # laid out at this width (headless Chromium's window is at least 500 px wide, so the
+    # probe fixes the page's own width), no element sticks out sideways: wide tables
+    # scroll inside their boxes, figures shrink
     probe = tmp_path / "probe"
     shutil.copytree(report_dir, probe)
     page = probe / "report.html"
-    page.write_text(page.read_text(encoding="utf-8").replace(
-        "</body>", "<script>document.body.dataset.scrollWidth = "
-        "document.documentElement.scrollWidth;</script></body>"), encoding="utf-8")
+    script = (f"<style>html{{width:{width}px}}</style><script>const bad = [];"
+              "for (const e of document.querySelectorAll('body *')) {"
+              f"  if (e.getBoundingClientRect().right > {width} + 1 && !e.closest('.scroll'))"
+              "    bad.push(e.tagName + '.' + e.className);"
+              "} document.body.dataset.wide = bad.length + ':' + bad.slice(0, 5).join(' ');"
+              "</script></body>")
+    page.write_text(page.read_text(encoding="utf-8").replace("</body>", script),
+                    encoding="utf-8")
     exe = shutil.which("chromium") or shutil.which("chromium-browser") or "chromium"
     with tempfile.TemporaryDirectory() as profile:
         dom = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu",
@@ -322,6 +328,6 @@ def test_report_renders_in_chromium(report_dir: Path, tmp_path: Path, width: int
                               f"--user-data-dir={profile}", f"--window-size={width},2400",
                               "--dump-dom", page.as_uri()],
                              capture_output=True, text=True, timeout=120, check=True).stdout
-    found = re.search(r'data-scroll-width="([0-9]+)"', dom)
+    found = re.search(r'data-wide="([^"]*)"', dom)
     assert found is not None, dom[:500]
-    assert int(found.group(1)) <= width  # nothing sticks out sideways, even on a phone
+    assert found.group(1).startswith("0:"), found.group(1)
