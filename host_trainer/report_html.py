@@ -64,7 +64,7 @@ white-space:pre-wrap;word-break:break-word}
 code{font-size:.88em;overflow-wrap:anywhere}
 .poster img{max-width:100%;height:auto;border:1px solid var(--line)}
 @media (max-width:600px){main{padding:.6rem}h1{font-size:1.25rem}
-th,td{padding:.22rem .35rem;font-size:.8rem}}
+th,td{padding:.2rem .3rem;font-size:.78rem}td.name{white-space:normal;min-width:5.5rem}}
 """
 
 SECTIONS = (("result", "Result against the references"), ("table1", "Table 1"),
@@ -133,7 +133,7 @@ def result_section(result: dict[str, Any], references: dict[str, Any],
                    labels: dict[str, str]) -> list[str]:
     cls, sentence = verdict(result)
     out = [f'<p class="verdict {cls}">{esc(sentence)}</p>']
-    refs = list(references)
+    refs = [k for k in labels if k in references] + [k for k in references if k not in labels]
     head = "".join(f"<th>{esc(labels.get(r, r))}</th>" for r in refs)
     out.append('<div class="scroll"><table id="comparison"><thead><tr><th class="name">'
                f"Opponent</th><th>this run</th>{head}</tr></thead><tbody>")
@@ -150,7 +150,7 @@ def result_section(result: dict[str, Any], references: dict[str, Any],
 
 
 def table1_section(result: dict[str, Any], paper: dict[str, tuple[float, ...]]) -> list[str]:
-    cols = ("Right rate of prediction", "Clearance", "Intercept", "Shoot", "Pass")
+    cols = ("Prediction", "Clearance", "Intercept", "Shoot", "Pass")
     out = ['<div class="scroll"><table id="table1-paper"><thead><tr><th class="name">'
            "Team vs opponent</th>" + "".join(f"<th>{c} %</th>" for c in cols)
            + "</tr></thead><tbody>"]

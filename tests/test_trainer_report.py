@@ -210,8 +210,7 @@ def test_report_page_structure(report_dir: Path) -> None:
     rows = page.tables["table1-paper"]
     assert len(rows) == 1 + 2 * len(PAPER_TABLE1)
     head = rows[0][1]
-    assert head[1:] == ["Right rate of prediction %", "Clearance %", "Intercept %", "Shoot %",
-                        "Pass %"]
+    assert head[1:] == ["Prediction %", "Clearance %", "Intercept %", "Shoot %", "Pass %"]
     for i, (tier, (opp, paper)) in enumerate(zip(ev["opponents"], PAPER_TABLE1.items(),
                                                  strict=True)):
         ours, theirs = rows[1 + 2 * i], rows[2 + 2 * i]
