@@ -62,6 +62,7 @@ figure .scroll{order:1}
 pre{background:var(--band);padding:.6rem;overflow-x:auto;font-size:.82rem;
 white-space:pre-wrap;word-break:break-word}
 code{font-size:.88em;overflow-wrap:anywhere}
+pre#config{columns:2 18rem;column-gap:2rem}
 .poster img{max-width:100%;height:auto;border:1px solid var(--line)}
 @media (max-width:600px){main{padding:.6rem}h1{font-size:1.25rem}
 th,td{padding:.2rem .3rem;font-size:.78rem}td.name{white-space:normal;min-width:5.5rem}}
