@@ -153,7 +153,8 @@ class Engine(_EngineBase):
         self._data = _table_bytes(tables)  # kept alive: the tables view points into it
         self._bytes = ffi.from_buffer("uint8_t[]", self._data)
         self._tables = ffi.new("mirosot_tables_t *")
-        raise_for_code(lib.mirosot_tables_load(self._tables, self._bytes, len(self._data)))
+        raise_for_code(lib.mirosot_tables_load(self._tables, self._bytes, len(self._data)),
+                       self._data)
         self._engine = ffi.new("engine_t *")
         if lib.mirosot_engine_init(self._engine, self._tables) != 0:
             raise TableError("engine init refused the tables")
@@ -406,8 +407,9 @@ class GoldenEngine(_EngineBase):
         from engine_c.golden import engine as ge
         from engine_c.golden import tables as gt
 
-        code, view = gt.mirosot_tables_load(_table_bytes(tables))
-        raise_for_code(code)
+        data = _table_bytes(tables)
+        code, view = gt.mirosot_tables_load(data)
+        raise_for_code(code, data)
         self._ge = ge
         self.engine = ge.mirosot_engine_init(view)
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from engine_c.golden import tables as g
 from engine_c.golden.crc32 import mirosot_crc32
+from engine_c.golden.skills import SLOT_NAMES
 
 
 class TableError(ValueError):
@@ -43,6 +44,7 @@ ERROR_MESSAGES: dict[int, str] = {
     g.ERR_PNN: "PNN block out of range (samples per class above the maximum, negative or "
     "too large loss, or class count above 2^24)",
     g.ERR_TOO_LARGE: "table larger than the 8 MiB limit",
+    g.ERR_SKILL: "a skill slot is out of its allowed range (see docs/tables.md, Skill slots)",
 }
 
 
@@ -50,10 +52,31 @@ def error_message(code: int) -> str:
     return ERROR_MESSAGES.get(code, f"unknown table error code {code}")
 
 
-def raise_for_code(code: int) -> None:
-    """Raise TableError for a non-zero loader code (C or golden)."""
+def skill_slot_error(data: bytes) -> str | None:
+    """For table bytes the loader refused with ERR_SKILL: which slot, its value and its
+    range (the parameter block is read straight from the bytes; None if all slots pass)."""
+    if len(data) < g.OFF_PARAMS + 4 * g.PARAM_COUNT:
+        return None
+    slots = [g.mirosot_rd_i32le(data, g.OFF_PARAMS + 4 * (g.PARAM_SKILL0 + i))
+             for i in range(g.N_SKILL_PARAMS)]  # fmt: skip
+    i = g.mirosot_tables_check_skills(slots)
+    if i < 0:
+        return None
+    name = SKILL_SLOT_NAMES[i]
+    lo, hi = g.SKILL_LO[i], g.SKILL_HI[i]
+    low = "(0" if lo == 1 else f"[{lo / 65536.0:g}"
+    allowed = "0 only (reserved)" if lo > hi else f"0 (the default) or {low}, {hi / 65536.0:g}]"
+    return (f"skill slot {i} ({name}, parameter skill{i}) = {slots[i] / 65536.0:g} is "
+            f"outside its range: {allowed}")
+
+
+def raise_for_code(code: int, data: bytes | None = None) -> None:
+    """Raise TableError for a non-zero loader code (C or golden); with the refused
+    ``data``, an ERR_SKILL message names the slot."""
     if code != g.OK:
-        raise TableError(f"{error_message(code)} (code {code})", code)
+        detail = skill_slot_error(bytes(data)) if code == g.ERR_SKILL and data else None
+        message = error_message(code) if detail is None else f"{error_message(code)}: {detail}"
+        raise TableError(f"{message} (code {code})", code)
 
 
 PARAM_NAMES: tuple[str, ...] = (
@@ -66,6 +89,9 @@ PARAM_NAMES: tuple[str, ...] = (
     "pnn_sigma", "pnn_lambda1", "pnn_lambda2",
 ) + tuple(f"skill{i}" for i in range(g.N_SKILL_PARAMS))  # fmt: skip
 PARAM_INDEX: dict[str, int] = {name: i for i, name in enumerate(PARAM_NAMES)}
+# Names of the 48 skill slots (skills.h); 41..47 are reserved.
+SKILL_SLOT_NAMES: tuple[str, ...] = SLOT_NAMES + tuple(
+    f"reserved{i}" for i in range(len(SLOT_NAMES), g.N_SKILL_PARAMS))
 
 # The engine's own copy of the field (engine_c cannot import sim; a test
 # checks these against sim/field.py).
@@ -203,7 +229,7 @@ def build_tables(
     body = b"".join(parts)
     data = body + struct.pack("<I", mirosot_crc32(body))
     code, _ = g.mirosot_tables_load(data)
-    raise_for_code(code)
+    raise_for_code(code, data)
     return data
 
 
@@ -244,7 +270,7 @@ class Tables:
 def read_tables(data: bytes) -> Tables:
     """Parse and validate table bytes (the loader's checks); TableError if refused."""
     code, v = g.mirosot_tables_load(bytes(data))
-    raise_for_code(code)
+    raise_for_code(code, data)
     q_raw = None
     if v.q_offset:
         n = g.N_RULES * v.n_joint

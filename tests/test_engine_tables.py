@@ -63,7 +63,7 @@ def full_table(seed: int = 1, teammates: int = 1, per_class: int = 5) -> bytes:
         mf_a=rng.uniform(0.05, 0.6, (6, 3)),
         mf_b=rng.integers(1, 5, (6, 3)),
         mf_c=rng.uniform(-0.2, 1.2, (6, 3)),
-        params={"skill3": -7.25, "tau2": 0.8, "pnn_sigma": 0.25},
+        params={"skill3": 7.25, "tau2": 0.8, "pnn_sigma": 0.25},
         q_values=rng.normal(0, 5, (729, 6 ** (1 + teammates))),
         n_joint_teammates=teammates,
         pnn_samples=[rng.uniform(0, 1, (int(n), 24)) for n in rng.integers(0, per_class + 1, 6)],
@@ -230,7 +230,6 @@ def test_each_value_range_error(eng) -> None:
         assert both_codes(eng, patch(data, off, "<i", g.PARAM_HI[i] + 1)) == g.ERR_PARAM, i
     for i in (19, 22):  # K and the selection mode must be integers
         assert both_codes(eng, patch(data, g.OFF_PARAMS + 4 * i, "<i", 65536 + 1)) == g.ERR_PARAM
-    assert both_codes(eng, patch(data, g.OFF_PARAMS + 4 * 40, "<i", -(2**31))) == 0  # skill slot
     for value in (0, 7, 255):
         bad = patch(data, g.OFF_CONSEQUENTS + 100, "<B", value)
         assert both_codes(eng, bad) == g.ERR_CONSEQUENT
@@ -241,9 +240,60 @@ def test_each_value_range_error(eng) -> None:
     assert both_codes(eng, patch(data, pnn + 8, "<I", 4)) == g.ERR_PNN  # n_K > max 3
 
 
+def test_each_skill_slot_range(eng) -> None:
+    """Every skill slot at 0, at each end of its range, and one LSB past each end (also
+    the int32 extremes and 32767.0, the value of issue 21): the C and golden loaders
+    return the same code, ERR_SKILL for the ones outside, and the message names the slot."""
+    data = full_table(19, 0, 2)
+    for i in range(g.N_SKILL_PARAMS):
+        off = g.OFF_PARAMS + 4 * (g.PARAM_SKILL0 + i)
+        lo, hi = g.SKILL_LO[i], g.SKILL_HI[i]
+        inside = [0] + ([lo, hi] if lo <= hi else [])
+        outside = [-1, -(2**31), 2**31 - 1, 32767 * 65536, hi + 1] + ([lo - 1] if lo > 1 else [])
+        for v in inside:
+            assert both_codes(eng, patch(data, off, "<i", v)) == 0, (i, v)
+        for v in outside:
+            if v == 0 or (lo <= v <= hi):
+                continue
+            bad = patch(data, off, "<i", v)
+            assert both_codes(eng, bad) == g.ERR_SKILL, (i, v)
+            with pytest.raises(TableError, match=rf"skill slot {i} \(") as err:
+                read_tables(bad)
+            assert err.value.code == g.ERR_SKILL
+            assert g.mirosot_tables_check_skills(
+                [struct.unpack_from("<i", bad, g.OFF_PARAMS + 4 * (g.PARAM_SKILL0 + k))[0]
+                 for k in range(48)]) == i  # fmt: skip
+    # the C function names the same slot as the golden one
+    slots = [0] * 48
+    assert eng.lib.mirosot_tables_check_skills(slots) == g.mirosot_tables_check_skills(slots) == -1
+    slots[36] = 32767 * 65536
+    assert eng.lib.mirosot_tables_check_skills(slots) == g.mirosot_tables_check_skills(slots) == 36
+    with pytest.raises(TableError, match=r"skill slot 36 \(avoid_clearance.*= 32767 .*\(0, 1000\]"):
+        build_tables(np.full(729, 5), params={"skill36": 32767.0})
+
+
+def test_skill_ranges_documented() -> None:
+    """docs/tables.md's Skill slots table is the loader's SKILL_LO / SKILL_HI."""
+    from engine_c.golden.skills import SLOT_NAMES
+
+    text = (REPO / "docs" / "tables.md").read_text()
+    text = text[text.index("## Skill slots"):text.index("## Validation order")]
+    rows = re.findall(r"^\| (\d+) \| (\w+) \|.*\| ([\[(])([\d.]+), ([\d.]+|π/2)\]", text, re.M)
+    assert [int(r[0]) for r in rows] == list(range(41))
+    for i, name, bracket, lo, hi in rows:
+        k = int(i)
+        assert name == SLOT_NAMES[k]
+        assert (bracket == "(" and lo == "0") == (g.SKILL_LO[k] == 1), k
+        if bracket == "[":
+            assert float(lo) * 65536 == g.SKILL_LO[k], k
+        assert (hi == "π/2" and g.SKILL_HI[k] == 102944) or float(hi) * 65536 == g.SKILL_HI[k], k
+    assert all(g.SKILL_LO[k] > g.SKILL_HI[k] for k in range(41, 48))  # reserved: 0 only
+    assert "| 41–47 | reserved | | | none: 0 only |" in text
+
+
 def test_codes_distinct_with_messages(eng) -> None:
     codes = [v for k, v in vars(g).items() if k.startswith("ERR_")]
-    assert len(set(codes)) == len(codes) == 14
+    assert len(set(codes)) == len(codes) == 15
     assert set(codes) == set(ERROR_MESSAGES)
     for name in (k for k in vars(g) if k.startswith("ERR_")):
         assert getattr(eng.lib, "MIROSOT_TABLES_" + name) == getattr(g, name)

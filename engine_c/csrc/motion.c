@@ -67,7 +67,7 @@ void mirosot_motion_avoid(const mirosot_frame_t *f, int32_t self, q16_t clearanc
             || proj >= best) continue;
         best = proj;
         side = lat >= 0 ? q16_neg(clearance) : clearance; /* pass on the far side */
-        if (proj < clearance) side = 2 * side; /* already close: swing wider, no grazing */
+        if (proj < clearance) side = q16_add(side, side); /* already close: swing wider, no grazing */
         /* beside the obstacle and one clearance past it, so the robot never
          * arrives at the waypoint (and stops) before the obstacle is behind it */
         wx = q16_add(q16_add(o->x, q16_mul(side, uy)), q16_mul(clearance, ux));
@@ -93,7 +93,8 @@ void mirosot_motion_round_point(const mirosot_robot_t *me, q16_t px, q16_t py, q
     proj = q16_add(q16_mul(rx, ux), q16_mul(ry, uy));
     lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux));
     if (proj <= 0 || proj >= rho || q16_abs(lat) >= clearance) return;
-    side = lat >= 0 ? q16_neg(2 * clearance) : 2 * clearance;
+    side = q16_add(clearance, clearance); /* saturating: any clearance a caller passes */
+    if (lat >= 0) side = q16_neg(side);
     wx = q16_clamp(q16_add(q16_add(px, q16_mul(side, uy)), q16_mul(clearance, ux)),
                    q16_neg(xlim), xlim);
     wy = q16_clamp(q16_add(q16_sub(py, q16_mul(side, ux)), q16_mul(clearance, uy)),

@@ -230,9 +230,12 @@ static void clear(const mirosot_world_t *w, const mirosot_robot_t *me, q16_t spe
             ay = py[k];
         }
     }
-    /* a clear needs no precision, only a quick hit: twice the push tolerances */
-    kick_within(w, me, ax, ay, speed, 2 * w->sp->v[MIROSOT_SKILL_KICK_ALIGN],
-                2 * w->sp->v[MIROSOT_SKILL_KICK_HEADING], behind, t);
+    /* a clear needs no precision, only a quick hit: twice the push tolerances
+     * (saturating: a direct caller may resolve any slot value) */
+    kick_within(w, me, ax, ay, speed,
+                q16_add(w->sp->v[MIROSOT_SKILL_KICK_ALIGN], w->sp->v[MIROSOT_SKILL_KICK_ALIGN]),
+                q16_add(w->sp->v[MIROSOT_SKILL_KICK_HEADING], w->sp->v[MIROSOT_SKILL_KICK_HEADING]),
+                behind, t);
 }
 
 static void mark(const mirosot_world_t *w, int32_t player, mirosot_target_t *t)

@@ -40,6 +40,42 @@ static const uint8_t PARAM_INTEGER[N_RANGED_PARAMS] = {
     1, 0, 0, 1, 0, 0, 0, 0, 0, 0,
 };
 
+/* Range [lo, hi] (raw Q16) of each skill slot (skills.h names them); 0 is
+ * always accepted (the skill's default). Chosen so that the engine's
+ * arithmetic on any accepted value stays inside int32 (docs/tables.md "Skill
+ * slots"). A reserved slot has lo > hi: only 0. Same numbers in golden/tables.py. */
+#define SK_MM(x) ((int32_t)(x) * 65536)
+#define SK_SPEED SK_MM(10000) /* mm/s: the wheel speed limit's own maximum */
+static const int32_t SKILL_LO[MIROSOT_N_SKILL_PARAMS] = {
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1,                          /* 0-9 */
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1,                          /* 10-19 */
+    1, 1, 1, 1, 1, 1, 1, 1, 1, 1,                          /* 20-29 */
+    1, 1, SK_MM(1), 1, SK_MM(1), 1, 1, SK_MM(1), 1, 1,     /* 30-39: frame counts >= 1 */
+    1, 1, 1, 1, 1, 1, 1, 1,                                /* 40, reserved 41-47 */
+};
+static const int32_t SKILL_HI[MIROSOT_N_SKILL_PARAMS] = {
+    SK_MM(1000), SK_MM(100), SK_MM(100), SK_MM(100), SK_MM(500),       /* posture_w .. arrive */
+    SK_MM(100), SK_MM(1000), SK_MM(500), SK_SPEED, SK_SPEED,           /* k_heading .. shoot_speed */
+    SK_MM(200), SK_SPEED, SK_MM(2000), SK_MM(2000), SK_MM(1000),       /* post_margin .. pass_lead */
+    SK_SPEED, SK_SPEED, SK_MM(10), SK_SPEED, SK_MM(2000),              /* pass_speed .. clear_reach */
+    Q16_ONE, SK_SPEED, SK_MM(1000), SK_MM(1000), SK_MM(1000),          /* mark_fraction .. arc_radius */
+    SK_SPEED, SK_MM(900), SK_SPEED, SK_SPEED, SK_MM(1000),             /* keeper_speed .. kick_gap */
+    SK_MM(2000), SK_SPEED, SK_MM(10000), SK_MM(1000), SK_MM(10000),    /* kick_through .. recover_frames */
+    SK_SPEED, SK_MM(1000), SK_MM(30000), Q16_HALF_PI, SK_MM(100),      /* recover_speed .. keeper_k_rho */
+    SK_MM(1000), 0, 0, 0, 0, 0, 0, 0,                                  /* clear_margin, reserved */
+};
+
+int32_t mirosot_tables_check_skills(const q16_t slots[48])
+{
+    for (int32_t i = 0; i < MIROSOT_N_SKILL_PARAMS; i++) {
+        const int32_t v = slots[i];
+        if (v != 0 && (v < SKILL_LO[i] || v > SKILL_HI[i])) {
+            return i;
+        }
+    }
+    return -1;
+}
+
 uint16_t mirosot_rd_u16le(const uint8_t *p) { return (uint16_t)(p[0] | (p[1] << 8)); }
 
 uint32_t mirosot_rd_u32le(const uint8_t *p)
@@ -193,6 +229,9 @@ int mirosot_tables_load(mirosot_tables_t *t, const uint8_t *bytes, size_t len)
     }
     if (check_params(t) != 0) {
         return fail(t, MIROSOT_TABLES_ERR_PARAM);
+    }
+    if (mirosot_tables_check_skills(&t->params[MIROSOT_PARAM_SKILL0]) >= 0) {
+        return fail(t, MIROSOT_TABLES_ERR_SKILL);
     }
     t->consequents = bytes + OFF_CONSEQUENTS;
     for (int j = 0; j < MIROSOT_N_RULES; j++) {

@@ -46,6 +46,7 @@
 #define MIROSOT_TABLES_ERR_CONSEQUENT -12
 #define MIROSOT_TABLES_ERR_PNN -13
 #define MIROSOT_TABLES_ERR_TOO_LARGE -14
+#define MIROSOT_TABLES_ERR_SKILL -15 /* a skill slot outside its range (docs/tables.md) */
 
 /* Indices into the parameter block (every value Q16; integer-valued ones
  * are stored as n * 65536). Ranges checked by the loader: docs/tables.md. */
@@ -107,6 +108,13 @@ typedef struct {
 /* Validate bytes[0..len) and fill *t. Returns MIROSOT_TABLES_OK or one
  * MIROSOT_TABLES_ERR_* code; on error *t is zeroed. */
 int mirosot_tables_load(mirosot_tables_t *t, const uint8_t *bytes, size_t len);
+
+/* The first of the 48 skill slots (MIROSOT_PARAM_SKILL0 + index) outside its
+ * range (0 = the skill's default, else within the slot's [lo, hi] of
+ * docs/tables.md; the reserved slots 41..47 must be 0), or -1 when all are in
+ * range. The loader refuses such a table with MIROSOT_TABLES_ERR_SKILL; this
+ * names the slot. */
+int32_t mirosot_tables_check_skills(const q16_t slots[48]);
 
 /* Little-endian reads (byte assembly, no unaligned casts). */
 uint16_t mirosot_rd_u16le(const uint8_t *p);

@@ -116,7 +116,7 @@ def mirosot_motion_avoid(f: Frame, self_: int, clearance: int, t: Target) -> Non
         best = proj
         side = q16_neg(clearance) if lat >= 0 else clearance
         if proj < clearance:
-            side = 2 * side
+            side = q16_add(side, side)
         wx = q16_add(q16_add(o.x, q16_mul(side, uy)), q16_mul(clearance, ux))
         wy = q16_add(q16_sub(o.y, q16_mul(side, ux)), q16_mul(clearance, uy))
         found = True
@@ -140,7 +140,9 @@ def mirosot_motion_round_point(me: Robot, px: int, py: int, clearance: int, t: T
     lat = q16_sub(q16_mul(rx, uy), q16_mul(ry, ux))
     if proj <= 0 or proj >= rho or q16_abs(lat) >= clearance:
         return
-    side = q16_neg(2 * clearance) if lat >= 0 else 2 * clearance
+    side = q16_add(clearance, clearance)
+    if lat >= 0:
+        side = q16_neg(side)
     wx = q16_clamp(q16_add(q16_add(px, q16_mul(side, uy)), q16_mul(clearance, ux)),
                    q16_neg(xlim), xlim)
     wy = q16_clamp(q16_add(q16_sub(py, q16_mul(side, ux)), q16_mul(clearance, uy)),

@@ -259,7 +259,8 @@ def clear(w: World, me: Robot, speed: int) -> Target:
         d = geom_dist(me.x, me.y, along(bx, q16_neg(behind), cx), along(by, q16_neg(behind), cy))
         if d < nearest:
             nearest, ax, ay = d, px, py
-    return kick_within(w, me, ax, ay, speed, 2 * w.sp.v[KICK_ALIGN], 2 * w.sp.v[KICK_HEADING],
+    align, heading = w.sp.v[KICK_ALIGN], w.sp.v[KICK_HEADING]
+    return kick_within(w, me, ax, ay, speed, q16_add(align, align), q16_add(heading, heading),
                        behind)
 
 def mark(w: World, player: int) -> Target:

@@ -50,6 +50,7 @@ ERR_PARAM = -11
 ERR_CONSEQUENT = -12
 ERR_PNN = -13
 ERR_TOO_LARGE = -14
+ERR_SKILL = -15
 
 # Same numbers as PARAM_LO / PARAM_HI / PARAM_INTEGER of tables.c.
 _L16 = 1 << 30  # 16384 mm
@@ -60,6 +61,23 @@ PARAM_HI = (
     + [65536000, _L16, 65535, 65536] + [655360000, 655360000, 65536] + [_T, _T, _T]
 )  # fmt: skip
 PARAM_INTEGER = [0] * 19 + [1, 0, 0, 1] + [0] * 6
+
+# Same numbers as SKILL_LO / SKILL_HI of tables.c: each skill slot is 0 (the skill's
+# default) or within [lo, hi] (raw Q16); a reserved slot (41..47) has lo > hi: only 0.
+_MM = 65536
+_SPEED = 10000 * _MM  # mm/s: the wheel speed limit's own maximum
+SKILL_LO = [1] * 32 + [_MM, 1, _MM, 1, 1, _MM] + [1] * 10
+SKILL_HI = [
+    1000 * _MM, 100 * _MM, 100 * _MM, 100 * _MM, 500 * _MM,  # posture_w .. arrive
+    100 * _MM, 1000 * _MM, 500 * _MM, _SPEED, _SPEED,  # k_heading .. shoot_speed
+    200 * _MM, _SPEED, 2000 * _MM, 2000 * _MM, 1000 * _MM,  # post_margin .. pass_lead
+    _SPEED, _SPEED, 10 * _MM, _SPEED, 2000 * _MM,  # pass_speed .. clear_reach
+    65536, _SPEED, 1000 * _MM, 1000 * _MM, 1000 * _MM,  # mark_fraction .. arc_radius
+    _SPEED, 900 * _MM, _SPEED, _SPEED, 1000 * _MM,  # keeper_speed .. kick_gap
+    2000 * _MM, _SPEED, 10000 * _MM, 1000 * _MM, 10000 * _MM,  # kick_through .. recover_frames
+    _SPEED, 1000 * _MM, 30000 * _MM, 102944, 100 * _MM,  # recover_speed .. keeper_k_rho
+    1000 * _MM, 0, 0, 0, 0, 0, 0, 0,  # clear_margin, reserved
+]  # fmt: skip
 
 
 @dataclass
@@ -131,6 +149,15 @@ def _check_params(t: TablesView) -> int:
     return OK
 
 
+def mirosot_tables_check_skills(slots: list[int]) -> int:
+    """The first skill slot outside its range, or -1 (tables.c)."""
+    for i in range(N_SKILL_PARAMS):
+        v = slots[i]
+        if v != 0 and (v < SKILL_LO[i] or v > SKILL_HI[i]):
+            return i
+    return -1
+
+
 def mirosot_tables_load(b: bytes | None) -> tuple[int, TablesView]:
     """Returns (code, view); on an error the view is all zeros, as in C."""
     if b is None:
@@ -186,6 +213,8 @@ def mirosot_tables_load(b: bytes | None) -> tuple[int, TablesView]:
     t.params = [mirosot_rd_i32le(b, OFF_PARAMS + 4 * i) for i in range(PARAM_COUNT)]
     if _check_params(t) != OK:
         return ERR_PARAM, TablesView()
+    if mirosot_tables_check_skills(t.params[PARAM_SKILL0:]) >= 0:
+        return ERR_SKILL, TablesView()
     t.consequents = bytes(b[OFF_CONSEQUENTS : OFF_CONSEQUENTS + N_RULES])
     if any(c < 1 or c > N_ACTIONS for c in t.consequents):
         return ERR_CONSEQUENT, TablesView()
