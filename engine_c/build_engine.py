@@ -28,8 +28,10 @@ HEADERS += ["frame.h", "geom.h", "ballfilter.h", "features.h", "motion.h", "skil
             "policy.h", "keeper.h", "setplay.h", "engine.h", "batch.h"]
 
 _REGION = re.compile(r"/\* cdef-begin \*/\n(.*?)/\* cdef-end \*/", re.DOTALL)
+# -fno-wrapv: Python's own CFLAGS (sysconfig) carry -fwrapv, which makes signed overflow
+# defined and so invisible to UBSan; the sanitizer build must see it.
 SANITIZE_FLAGS = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer",
-                  "-fno-sanitize-recover=all"]
+                  "-fno-sanitize-recover=all", "-fno-wrapv"]
 
 
 def cdef_region(header: str) -> str:

@@ -1,19 +1,26 @@
-"""Shared test configuration: hypothesis profiles.
+"""Shared test configuration: hypothesis profiles and the run's seed.
 
 ``ci`` (default) is thorough but bounded in time; ``thorough`` is for
 benchmarks and releases: ``HYPOTHESIS_PROFILE=thorough pytest``.
+
+Every run draws fresh examples: unless ``--hypothesis-seed=N`` (or the environment's
+``HYPOTHESIS_SEED``) is given, a random seed is chosen and forced on every hypothesis
+test, and the terminal summary prints it, so a failure found in CI reproduces with one
+command: ``pytest --hypothesis-seed=N tests/test_that_failed.py``.
 """
 
 import os
+import secrets
 
-from hypothesis import HealthCheck, settings
+import pytest
+from hypothesis import HealthCheck, core, settings
 
 settings.register_profile(
     "ci",
     max_examples=200,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow],
-    derandomize=True,
+    print_blob=True,
 )
 settings.register_profile(
     "thorough",
@@ -23,3 +30,31 @@ settings.register_profile(
 )
 settings.register_profile("dev", max_examples=30, deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+def run_seed(given: object, environ: str | None) -> int:
+    """The seed of this run: --hypothesis-seed, else HYPOTHESIS_SEED, else a fresh one."""
+    for value in (given, environ):
+        if value is not None and str(value).strip() != "":
+            return int(str(value))
+    return secrets.randbelow(2**32)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_configure(config: pytest.Config) -> None:
+    seed = run_seed(config.getoption("hypothesis_seed", None), os.environ.get("HYPOTHESIS_SEED"))
+    core.global_force_seed = seed  # type: ignore[attr-defined]
+    config.stash[SEED_KEY] = seed
+
+
+SEED_KEY = pytest.StashKey[int]()
+
+
+def pytest_report_header(config: pytest.Config) -> str:
+    return f"hypothesis seed {config.stash[SEED_KEY]}"
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Config) -> None:  # noqa: ANN001
+    seed = config.stash[SEED_KEY]
+    terminalreporter.write_line(
+        f"hypothesis seed {seed} (reproduce: pytest --hypothesis-seed={seed} ...)")

@@ -6,6 +6,7 @@ equivalence tests also cover values the Python wrapper would never produce.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import cache
 
 import numpy as np
@@ -198,3 +199,156 @@ class CTables:
 def c_tables(kind: str) -> CTables:
     """CTables of one `table_bytes` kind, loaded once per test session."""
     return CTables(table_bytes(kind))
+
+
+# --- any table the loader accepts ------------------------------------------------------
+
+INT32_MIN, INT32_MAX = -(2**31), 2**31 - 1
+
+
+@dataclass(frozen=True)
+class TableShape:
+    """The drawn choices of one accepted table; `seed` fills the bulk (memberships, q
+    values, PNN samples) with numpy, so a shape is the whole table and a failing example
+    prints everything needed to rebuild it: accepted_table_bytes(TableShape(...))."""
+
+    teammates: int  # m = 0..3
+    has_q: bool
+    q_scale: int  # raw bound of the q values: 5 (tests of old), 8192 (the export scale), int32
+    per_class: int  # the header's PNN maximum per class
+    fill: str  # "empty" | "full" | "random": stored samples per class
+    memberships: str  # "default" | "random" | "extreme"
+    params: str  # "default" | "random" | "ends": parameters 0-28
+    skills: str  # "default" | "random" | "ends": the 48 skill slots
+    consequents: str  # "default" | "random" | "one"
+    seed: int
+
+
+def _in_range(rng: np.random.Generator, lo: int, hi: int, mode: str, default: int,
+              integer: bool = False) -> int:
+    if mode == "default":
+        return default
+    pick = int(rng.integers(0, 4)) if mode == "random" else int(rng.integers(1, 3))
+    if pick == 0:
+        v = default
+    elif pick == 1:
+        v = lo
+    elif pick == 2:
+        v = hi
+    else:  # log-uniform within the range, so small values are drawn too
+        top = max(1, hi - lo)
+        v = lo + int(min(top, np.exp(rng.uniform(0, np.log(top + 1)))))
+    if integer:
+        v = max(lo, min(hi, (v + Q // 2) // Q * Q))
+    return v
+
+
+def _raw_params(rng: np.random.Generator, shape: TableShape) -> list[int]:
+    from engine_c.golden import tables as gt
+    from engine_c.tables import DEFAULT_PARAMS, PARAM_NAMES
+
+    out = []
+    for i in range(gt.N_RANGED_PARAMS):
+        default = int(round(DEFAULT_PARAMS[PARAM_NAMES[i]] * Q))
+        out.append(_in_range(rng, gt.PARAM_LO[i], gt.PARAM_HI[i], shape.params, default,
+                             bool(gt.PARAM_INTEGER[i])))
+    for i in range(gt.N_SKILL_PARAMS):
+        lo, hi = gt.SKILL_LO[i], gt.SKILL_HI[i]
+        keep_default = shape.skills == "default" or (
+            shape.skills == "random" and rng.random() < 0.3)
+        if lo > hi or keep_default:
+            out.append(0)  # reserved, or the skill's default
+        else:
+            out.append(_in_range(rng, lo, hi, "ends" if shape.skills == "ends" else "random",
+                                 lo + (hi - lo) // 2))
+    return out
+
+
+def _memberships(rng: np.random.Generator, kind: str) -> list[tuple[int, int, int]]:
+    if kind == "default":
+        return [(Q // 4, 2, (t * Q) // 2) for _ in range(6) for t in range(3)]
+    if kind == "extreme":
+        return [(int(rng.choice([1, 2, Q // 100, INT32_MAX])), int(rng.integers(1, 5)),
+                 int(rng.choice([INT32_MIN, -Q, 0, Q // 2, Q, INT32_MAX])))
+                for _ in range(18)]  # fmt: skip
+    return [(int(np.exp(rng.uniform(0, np.log(INT32_MAX)))), int(rng.integers(1, 5)),
+             int(rng.integers(-Q // 2, 3 * Q // 2)) if rng.random() < 0.8
+             else int(rng.integers(INT32_MIN, INT32_MAX, endpoint=True)))
+            for _ in range(18)]  # fmt: skip
+
+
+def accepted_table_bytes(shape: TableShape) -> bytes:
+    """Table bytes written field by field (docs/tables.md), every field drawn over what the
+    loader accepts; the CRC by zlib (the same CRC-32, tests/test_engine_tables.py)."""
+    import struct
+    import zlib
+
+    from engine_c.golden import tables as gt
+
+    rng = np.random.default_rng(shape.seed)
+    m, n_joint = shape.teammates, 6 ** (1 + shape.teammates)
+    body = [b"".join(struct.pack("<iii", *abc) for abc in _memberships(rng, shape.memberships))]
+    body.append(struct.pack("<77i", *_raw_params(rng, shape)))
+    if shape.consequents == "default":
+        cons = read_tables(table_bytes("compact")).consequents
+    elif shape.consequents == "one":
+        cons = np.full(729, int(rng.integers(1, 7)))
+    else:
+        cons = rng.integers(1, 7, 729)
+    body.append(bytes(np.asarray(cons, np.uint8)))
+    if shape.has_q:
+        q = rng.integers(-shape.q_scale, shape.q_scale, (729, n_joint), endpoint=True)
+        hot = rng.random(q.shape) < 0.01  # a few at the very ends of int32
+        q[hot] = rng.choice([INT32_MIN, INT32_MAX], int(hot.sum()))
+        body.append(q.astype("<i4").tobytes())
+    for _ in range(6):
+        n = {"empty": 0, "full": shape.per_class}.get(shape.fill)
+        n = int(rng.integers(0, shape.per_class + 1)) if n is None else n
+        count = int(rng.choice([0, 1, int(rng.integers(0, 2**24)), 2**24]))
+        loss = int(rng.choice([0, 1, Q, int(rng.integers(0, gt.PNN_LOSS_MAX)), gt.PNN_LOSS_MAX]))
+        s = rng.integers(0, Q, (n, 24), endpoint=True)
+        wild = rng.random(s.shape) < 0.05  # outside [0, 1]: the engine clamps them
+        s[wild] = rng.integers(INT32_MIN, INT32_MAX, int(wild.sum()), endpoint=True)
+        body.append(struct.pack("<Iii", count, loss, n) + s.astype("<i4").tobytes())
+    rest = b"".join(body)
+    total = gt.HEADER_SIZE + len(rest) + 4
+    header = struct.pack(
+        "<IHHBBHBBBBHHBBHII", gt.MAGIC, gt.VERSION, gt.HEADER_SIZE, 6, 3, 729, 6, 4, m, 24,
+        shape.per_class, gt.PARAM_COUNT, 16, 30, 0, gt.FLAG_Q if shape.has_q else 0, total)
+    data = header + rest
+    return data + struct.pack("<I", zlib.crc32(data))
+
+
+@st.composite
+def table_shapes(draw: st.DrawFn, teammates: st.SearchStrategy[int] | None = None) -> TableShape:
+    """Any accepted table: m = 0..3, q values absent or up to +-5, the export scale or all
+    of int32, PNN classes empty to full (maximum 0..64), random / extreme memberships,
+    parameters and skill slots anywhere in their ranges. Tables with 3 joint teammates and
+    q values (3.8 MB; the golden loader's CRC alone takes 0.5 s) come from 4 seeds, each
+    loaded once per session."""
+    m = draw(teammates if teammates is not None else st.sampled_from([0, 1, 1, 2, 2, 3]))
+    has_q = draw(st.booleans())
+    return TableShape(
+        teammates=m, has_q=has_q,
+        q_scale=draw(st.sampled_from([5 * Q, 8192 * Q, INT32_MAX])),
+        per_class=draw(st.sampled_from([0, 1, 5, 64])),
+        fill=draw(st.sampled_from(["empty", "full", "random"])),
+        memberships=draw(st.sampled_from(["default", "random", "extreme"])),
+        params=draw(st.sampled_from(["default", "random", "ends"])),
+        skills=draw(st.sampled_from(["default", "random", "ends"])),
+        consequents=draw(st.sampled_from(["default", "random", "one"])),
+        seed=draw(st.integers(0, 3) if m == 3 and has_q else st.integers(0, 2**32 - 1)),
+    )  # fmt: skip
+
+
+_ACCEPTED: dict[TableShape, CTables] = {}
+
+
+def accepted_ctables(shape: TableShape) -> CTables:
+    """CTables of an accepted table; the big ones (3 teammates with q) stay cached."""
+    if shape in _ACCEPTED:
+        return _ACCEPTED[shape]
+    ct = CTables(accepted_table_bytes(shape))
+    if shape.teammates == 3 and shape.has_q:
+        _ACCEPTED[shape] = ct
+    return ct

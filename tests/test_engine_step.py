@@ -13,11 +13,14 @@ from engine_strategies import (
     INT32,
     CTables,
     Q,
+    TableShape,
+    accepted_ctables,
     balls,
     c_ball,
     c_frame,
     frames,
     sequences,
+    table_shapes,
 )
 from engine_strategies import c_tables as tables
 from hypothesis import HealthCheck, assume, given, settings
@@ -325,11 +328,14 @@ def _run_golden(ct: CTables, seq: list[Frame]) -> list[tuple]:
     return out
 
 
-@pytest.mark.parametrize("kind", ["compact", "full1", "qmax1"])
-@settings(max_examples=25)
-@given(sequences())
-def test_step_sequences_c_equal_golden(kind: str, seq: list[Frame]) -> None:
-    ct = tables(kind)
+@settings(max_examples=200)
+@given(table_shapes(), sequences(max_len=4))
+def test_step_sequences_c_equal_golden(shape: TableShape, seq: list[Frame]) -> None:
+    """The whole-team step, C == golden bit for bit, over any table the loader accepts
+    (engine_strategies.table_shapes: m = 0..3, q values up to all of int32, PNN classes
+    empty to full, memberships, parameters and skill slots anywhere in their ranges);
+    every wheel within the table's limit, every action 0..6, the keeper's always 0."""
+    ct = accepted_ctables(shape)
     c_out, g_out = _run_c(ct, seq), _run_golden(ct, seq)
     assert c_out == g_out
     for wheels, actions, _ in c_out:
@@ -388,11 +394,14 @@ def test_wrapper_matches_golden_engine() -> None:
     assert (e.last_actions == 0).all() and (g.last_actions == 0).all()
 
 
-@settings(max_examples=5)
-@given(sequences(max_len=4))
-def test_step_sequences_three_joint_teammates_c_equal_golden(seq: list[Frame]) -> None:
-    """Full tables with 3 joint teammates and a PNN (the golden model is slow here)."""
-    ct = tables("full3")
+@settings(max_examples=8)
+@given(st.integers(0, 3), sequences(max_len=4))
+def test_step_sequences_three_joint_teammates_c_equal_golden(seed: int, seq: list[Frame]) -> None:
+    """Full tables with 3 joint teammates, q values at the export scale and full PNN
+    classes (the random-table test above draws these too, at its 1-in-12 share)."""
+    shape = TableShape(3, True, 8192 * Q, 64, "full", "random", "random", "random", "random",
+                       seed)
+    ct = accepted_ctables(shape)
     assert _run_c(ct, seq) == _run_golden(ct, seq)
 
 
