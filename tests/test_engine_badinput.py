@@ -8,7 +8,15 @@ import math
 
 import numpy as np
 import pytest
-from engine_strategies import CTables, c_tables, frames, sequences, table_bytes
+from engine_strategies import (
+    TableShape,
+    accepted_ctables,
+    c_tables,
+    frames,
+    sequences,
+    table_bytes,
+    table_shapes,
+)
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -161,32 +169,44 @@ def test_c_quantiser_equals_the_documented_numpy_rule(ball, ours, theirs, state,
     assert words.tolist() == ref.astype(np.uint32).view(np.int32).tolist()
 
 
-PARAMS = st.fixed_dictionaries({
-    "wheel_speed_limit": st.floats(1.0, 10000.0),
-    "wheel_accel_limit": st.floats(1.0, 10000.0),
-    "decision_period": st.integers(1, 20).map(float),
-    "role_hysteresis": st.floats(0.0, 1000.0),
-    "rule_prune": st.sampled_from([0.0, 0.001, 0.3, 0.99]),
-    "selection_mode": st.sampled_from([0.0, 1.0]),
-    "ball_filter_gain": st.floats(0.001, 1.0),
-    "tau2": st.floats(0.01, 10.0),
-    "ofi_mindis": st.floats(0.01, 5000.0),
-}, optional={f"skill{i}": st.floats(-5000.0, 5000.0) for i in range(0, 48, 3)})
-
-
-@settings(max_examples=25)
-@given(PARAMS, st.lists(frames(), min_size=1, max_size=4))
-def test_any_valid_table_parameters_keep_commands_within_limits(params: dict, fs: list) -> None:
-    """Tables the loader accepts, with any parameter values in their ranges and any skill
-    slots: C == golden and every command within the table's wheel limit."""
-    from engine_c.tables import build_tables, read_tables
-
-    data = build_tables(read_tables(engine_c.default_tables()).consequents, params=params)
-    t = CTables(data)
-    g = t.g
+@settings(max_examples=200)
+@given(table_shapes(), st.lists(frames(), min_size=1, max_size=4))
+def test_any_accepted_table_keeps_commands_within_limits(shape: TableShape, fs: list) -> None:
+    """Any table the loader accepts (engine_strategies.table_shapes: every parameter and
+    skill slot anywhere in its range, q values up to all of int32, m = 0..3, PNN classes
+    empty to full) with raw int32 frames: C == golden and every command within the
+    table's wheel limit."""
+    t = accepted_ctables(shape)
+    lib.mirosot_engine_reset(t.e)
+    ge.mirosot_engine_reset(t.g)
     cmd = ffi.new("mirosot_commands_t *")
     for f in fs:
-        lib.mirosot_engine_step(t.e, _c_frame(f), cmd)
-        wheels = ge.mirosot_engine_step(g, f)
+        assert lib.mirosot_engine_step(t.e, _c_frame(f), cmd) == 0
+        wheels = ge.mirosot_engine_step(t.g, f)
         assert [list(cmd.wheel[i]) for i in range(5)] == wheels
-        assert all(abs(v) <= g.wheel_limit for row in wheels for v in row)
+        assert all(abs(v) <= t.g.wheel_limit for row in wheels for v in row)
+
+
+def test_issue21_slot_table_is_refused_by_both_loaders() -> None:
+    """Issue 21's table (the default parameters, one skill slot at 32767.0, every rule on
+    clear) was accepted and then C and golden gave different wheels; now both refuse it
+    with an error naming the slot, and the same slot at the top of its range plays with
+    C == golden."""
+    from engine_c.golden import tables as gt
+    from engine_c.tables import TableError, build_tables
+
+    for slot, name in ((36, "avoid_clearance"), (7, "kick_align"), (38, "kick_heading")):
+        with pytest.raises(TableError, match=rf"skill slot {slot} \({name}"):
+            build_tables(np.full(729, 5), params={f"skill{slot}": 32767.0})
+        data = build_tables(np.full(729, 5), params={f"skill{slot}": gt.SKILL_HI[slot] / 65536})
+        e, g = engine_c.Engine(data), engine_c.GoldenEngine(data)
+        rng = np.random.default_rng(slot)
+        for k in range(40):
+            ours = np.column_stack([np.ones(5), rng.uniform(-1000, 1000, (5, 2)),
+                                    rng.uniform(-3, 3, 5)])
+            theirs = np.column_stack([np.ones(5), rng.uniform(-1000, 1000, (5, 2)),
+                                      rng.uniform(-3, 3, 5)])
+            ball = (1, float(rng.uniform(-1000, 1000)), float(rng.uniform(-800, 800)))
+            we = e.step(ball, ours, theirs, "play", frame=k)
+            assert (we == g.step(ball, ours, theirs, "play", frame=k)).all()
+            assert np.abs(we).max() <= 2000

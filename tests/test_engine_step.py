@@ -93,11 +93,13 @@ S_VALUE = st.one_of(st.integers(0, Q), st.sampled_from([0, Q // 2, Q]), INT32)
 POSTERIOR = st.lists(st.integers(0, Q), min_size=6, max_size=6)
 
 
-@pytest.mark.parametrize("kind", TABLE_KINDS)
-@settings(max_examples=60)
-@given(st.lists(S_VALUE, min_size=6, max_size=6), st.lists(POSTERIOR, min_size=3, max_size=3))
-def test_policy_c_equals_golden(kind: str, s: list[int], post: list[list[int]]) -> None:
-    ct = tables(kind)
+@settings(max_examples=200)
+@given(table_shapes(), st.lists(S_VALUE, min_size=6, max_size=6),
+       st.lists(POSTERIOR, min_size=3, max_size=3))
+def test_policy_c_equals_golden(shape: TableShape, s: list[int], post: list[list[int]]) -> None:
+    """Eq 12-16 and 26 / q-max over any accepted table: q values up to all of int32 (the
+    saturating sums), memberships anywhere, m = 0..3, either selection mode."""
+    ct = accepted_ctables(shape)
     flat = [v for row in post for v in row]
     scratch = ffi.new("mirosot_policy_scratch_t *")
     got = lib.mirosot_policy_decide(ct.t, s, flat, scratch)
@@ -105,10 +107,12 @@ def test_policy_c_equals_golden(kind: str, s: list[int], post: list[list[int]]) 
     assert 1 <= got <= 6
 
 
-@settings(max_examples=8)
-@given(st.lists(S_VALUE, min_size=6, max_size=6), st.lists(POSTERIOR, min_size=3, max_size=3))
-def test_policy_three_joint_teammates_c_equals_golden(s: list[int], post: list[list[int]]) -> None:
-    ct = tables("full3")
+@settings(max_examples=30)
+@given(table_shapes(teammates=st.just(3)), st.lists(S_VALUE, min_size=6, max_size=6),
+       st.lists(POSTERIOR, min_size=3, max_size=3))
+def test_policy_three_joint_teammates_c_equals_golden(shape: TableShape, s: list[int],
+                                                      post: list[list[int]]) -> None:
+    ct = accepted_ctables(shape)
     flat = [v for row in post for v in row]
     w = ffi.new("q16_t[216]")
     assert lib.mirosot_policy_weights(flat, 3, w) == 216
