@@ -78,7 +78,17 @@ def test_batch_skill_commands_c_equals_golden(pair, worlds: list, with_state: bo
     assert out.tolist() == ref
     assert np.abs(out).max() <= e.wheel_limit_mm_s
     if prev is not None:
-        assert (np.abs(out - prev) <= max(200, int(np.abs(prev).max()))).all()
+        # the acceleration limit (200 mm/s per frame in the default table) per wheel: from
+        # a previous command within the wheel limit at most 200 away; from one beyond it
+        # (prev is drawn up to 3000, the limit is 2000) straight to the limit; stop: 0
+        limit, accel = e.wheel_limit_mm_s, 200
+        step = np.abs(out.astype(np.int64) - prev)
+        allowed = np.maximum(accel, np.abs(prev).astype(np.int64) - limit)
+        stopped = np.zeros(out.shape, dtype=bool)
+        if states is not None:  # stop, and a code outside 0..11 (sanitised to stop)
+            stopped[(states <= 0) | (states >= 12)] = True
+        assert (step[~stopped] <= allowed[~stopped]).all()
+        assert not out[stopped].any()
 
 
 def test_batch_features_equal_the_steps_features() -> None:

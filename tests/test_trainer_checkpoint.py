@@ -89,10 +89,13 @@ def test_kill_during_run_then_resume(tmp_path: Path) -> None:
             proc.kill()
             pytest.fail("no checkpoint within 120 s")
         time.sleep(0.01)
-    time.sleep(0.3)  # land somewhere inside a later trial or a later write
+    # kill at once on the first checkpoint (trial 1 of 4): the run is cut in a later
+    # trial or a later write, and the test checks that it really was cut
     if proc.poll() is None:
         proc.send_signal(signal.SIGKILL)
     proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the run ended before it was killed"
+    assert load_checkpoint(killed / CHECKPOINT)[1]["trial"] < TINY["trials"]
     run_training(cfg, killed, resume=True, progress=False)
     a, b = _final(straight), _final(killed)
     for k in a:

@@ -147,7 +147,13 @@ def test_play_evaluation_counts_add_up() -> None:
     run = play_evaluation(engine_c.default_tables(), "tier4", 2, 11, seconds=8.0, record=True)
     m = run.metrics
     assert run.recording is not None and len(run.recording) == 8 * 60
-    assert m["goals_for"] + m["goals_against"] >= 0
-    assert 0.0 <= m["win_rate"] <= 1.0
+    # the recording is match 0: its score never goes down and is match 0's share of the
+    # totals; two matches give a win rate of 0, 1/2 or 1, at least 1/2 when match 0 won
+    scores = np.array(run.recording.score)
+    assert (np.diff(scores, axis=0) >= 0).all()
+    assert scores[-1][0] <= m["goals_for"] and scores[-1][1] <= m["goals_against"]
+    assert m["win_rate"] in (0.0, 0.5, 1.0)
+    assert m["win_rate"] >= 0.5 or scores[-1][0] <= scores[-1][1]
+    assert m["goal_diff_per_match"] == (m["goals_for"] - m["goals_against"]) / 2
     for name, v in m["success"].items():
         assert (v is None) == (m["attempts"][name] == 0)

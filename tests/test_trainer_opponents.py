@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from engine_c.tables import TableError
 from host_trainer.checkpoint import load_checkpoint
 from host_trainer.config import TrainConfig
 from host_trainer.engine_team import expert_consequents, expert_tables, opponent_team
@@ -56,8 +57,9 @@ def test_eval_bad_opponents_refused(tmp_path: Path) -> None:
         resolve_opponents(f"tables:{tmp_path / 'missing.bin'}")
     junk = tmp_path / "junk.bin"
     junk.write_bytes(b"junk")
-    with pytest.raises(Exception, match="."):
+    with pytest.raises(TableError, match="truncated") as err:  # 4 bytes: not even a header
         resolve_opponents(f"tables:{junk}")
+    assert err.value.code == -2
     with pytest.raises(ValueError, match="unknown opponent"):
         resolve_opponents("self")  # self-play is a training opponent only
     assert main(["eval", "--opponent", f"tables:{junk}", "--seconds", "1"]) == 2
