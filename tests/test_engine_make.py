@@ -48,3 +48,42 @@ def test_core_file_has_no_floating_point(source: str, tmp_path: Path) -> None:
          str(ENGINE_DIR / "csrc" / source), "-o", str(tmp_path / "x.o")],
         capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.skipif(not HAVE_TOOLS or shutil.which("nm") is None, reason="make, gcc, nm needed")
+def test_engine_objects_hold_no_malloc_and_no_global_data(tmp_path: Path) -> None:
+    """nm over the static library the Makefile builds: every symbol an object needs is
+    defined by another object of the engine (no malloc / free / stdio / libm / libc call at
+    all), and no object holds writable data (nm types D/d data, B/b bss, C common, G/g
+    small data, S/s): the only data is read-only constant tables (R/r). Tried against a
+    probe object with a global counter and a malloc call, which the same check refuses."""
+    build = tmp_path / "build"
+    r = subprocess.run(["make", "-C", str(ENGINE_DIR), f"BUILD={build}",
+                        str(build / "libmirosot.a")], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+    def symbols(path: Path) -> tuple[set[str], set[str], list[str]]:
+        out = subprocess.run(["nm", str(path)], capture_output=True, text=True, check=True).stdout
+        undefined, defined, writable = set(), set(), []
+        for line in out.splitlines():
+            parts = line.split()
+            if len(parts) == 2 and parts[0] == "U":
+                undefined.add(parts[1])
+            elif len(parts) == 3:
+                defined.add(parts[2])
+                if parts[1] in "DdBbCGgSs":
+                    writable.append(f"{parts[2]} ({parts[1]})")
+        return undefined, defined, writable
+
+    undefined, defined, writable = symbols(build / "libmirosot.a")
+    assert undefined - defined == set(), "calls outside the engine"
+    assert writable == [], "writable (global or static) data"
+    assert {"mirosot_engine_step", "mirosot_tables_load", "mirosot_tables_check_skills"} <= defined
+
+    probe = tmp_path / "probe.c"
+    probe.write_text("#include <stdlib.h>\nint counter;\n"
+                     "void *probe(void) { counter++; return malloc(4); }\n")
+    subprocess.run(["gcc", "-std=c99", "-O2", "-c", str(probe), "-o", str(tmp_path / "probe.o")],
+                   check=True, timeout=60)
+    u, d, w = symbols(tmp_path / "probe.o")
+    assert "malloc" in u - d and w in (["counter (B)"], ["counter (C)"])

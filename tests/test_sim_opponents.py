@@ -156,21 +156,31 @@ def test_unseen_robots_get_zero_commands(name: str) -> None:
 
 @pytest.mark.parametrize("name", NAMES)
 def test_matches_of_a_batch_are_independent(name: str) -> None:
-    """Vectorised over the batch: each match decides as if it were alone (tier1's draws aside)."""
+    """Vectorised over the batch: each match decides as if it were alone. tier1's random
+    waypoints are the one thing that depends on the batch (one generator draws for all
+    matches): its draws are replaced by fixed points per robot, so the rest of tier1
+    (timers, arrival, the controller) is held to the same rule."""
     rng = np.random.default_rng(11)
     frames = [random_frame(rng, 3) for _ in range(4)]
-    batch_team = make_team(name)
-    batch_team.reset(3, 5)
+    fixed = np.array([[-1000.0, 0.0], [300.0, 200.0], [-200.0, -500.0], [0.0, 700.0],
+                      [800.0, -100.0]])
+
+    def make(batch: int):  # noqa: ANN202 - a scripted team
+        team = make_team(name)
+        if name == "tier1":
+            team._draw = lambda mask, old: np.where(mask[:, :, None], fixed[None], old)
+        team.reset(batch, 5)
+        return team
+
+    batch_team = make(3)
     together = [batch_team.act(f) for f in frames]
     for b in range(3):
-        alone = make_team(name)
-        alone.reset(1, 5)
+        alone = make(1)
         for k, f in enumerate(frames):
             single = make_frame(f.ball[b:b + 1], f.ours[b:b + 1], f.theirs[b:b + 1],
                                 f.game_state[b:b + 1])
             out = alone.act(single)
-            if name != "tier1":
-                np.testing.assert_allclose(out[0], together[k][b], atol=1e-9)
+            np.testing.assert_allclose(out[0], together[k][b], atol=1e-9)
 
 
 @pytest.mark.parametrize("name", NAMES)
