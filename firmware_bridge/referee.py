@@ -113,6 +113,10 @@ class RefereeReceiver:
     def address(self) -> str:
         return udp_address(self._sock)
 
+    def fileno(self) -> int:
+        """The socket's descriptor, for select() (a loop or a test waiting on commands)."""
+        return self._sock.fileno()
+
     def poll(self, limit: int = 100) -> list[RefereeCommand]:
         """Every command waiting, in arrival order; bad datagrams counted in ``bad``."""
         commands: list[RefereeCommand] = []

@@ -10,6 +10,7 @@ a minute, too long for the suite: `mirosot bench all --quick --json` is its smok
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -114,10 +115,17 @@ def test_cli_exit_code_and_json(monkeypatch: pytest.MonkeyPatch,
     assert "smoke-size" in capsys.readouterr().err
 
 
-def test_child_timeout_is_an_outcome() -> None:
-    outcome = bench_all.run_child([sys.executable, "-c", "import time; time.sleep(30)"], 0.5)
-    assert outcome.exit_code == -9 and "timed out" in outcome.stderr
-    assert outcome.seconds < 10
+def test_child_timeout_is_an_outcome(tmp_path: Path) -> None:
+    """A child that would sleep an hour: run_child kills it at the timeout (the process
+    is gone afterwards, checked by its pid) and reports the timeout as an outcome."""
+    pid_file = tmp_path / "pid"
+    code = (f"import os, time; open({str(pid_file)!r}, 'w').write(str(os.getpid())); "
+            "time.sleep(3600)")
+    outcome = bench_all.run_child([sys.executable, "-c", code], 0.5)
+    assert outcome.exit_code == -9 and "timed out after" in outcome.stderr
+    pid = int(pid_file.read_text())
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)  # killed and reaped, not left running
 
 
 def test_quick_real_benches_through_child_processes(

@@ -5,9 +5,9 @@ from __future__ import annotations
 import io
 import os
 import pty
-import time
 
 from rich.console import Console as RichConsole
+from waits import wait_readable
 
 from firmware_bridge.console import Console, TerminalKeys, render_status, status_line
 from firmware_bridge.referee import KEY_MAP, RefereeCommand, send_command
@@ -48,7 +48,7 @@ def test_keys_then_udp_commands_in_order() -> None:
         assert console.udp is not None
         send_command(RefereeCommand.FREE_BALL_THEM, console.udp.address)
         send_command(RefereeCommand.GOAL_KICK_US, console.udp.address)
-        time.sleep(0.05)
+        assert wait_readable(console.udp)  # both queued (tests/waits.py)
         assert console.poll() == [RefereeCommand.KICKOFF_US, RefereeCommand.PLAY,
                                   RefereeCommand.FREE_BALL_THEM, RefereeCommand.GOAL_KICK_US]
         assert console.poll() == []
@@ -64,7 +64,7 @@ def test_without_a_tty_only_udp_commands() -> None:
         assert not console.keyboard
         assert console.udp is not None
         send_command(RefereeCommand.PENALTY_US, console.udp.address)
-        time.sleep(0.05)
+        assert wait_readable(console.udp)
         assert console.poll() == [RefereeCommand.PENALTY_US]
         assert "UDP referee commands only" in text_of(render_status(make_loop()[0].status(),
                                                                     console))
@@ -78,7 +78,7 @@ def test_terminal_keys_from_a_pseudo_terminal() -> None:
     try:
         keys = TerminalKeys(stream)
         os.write(master, b"p w")
-        time.sleep(0.05)
+        assert wait_readable(stream)  # a pty's bytes are there once readable
         assert keys.read() == "p w"
         assert keys.read() == ""
         keys.close()

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import hashlib
+import math
 import socket
-import time
 from pathlib import Path
 
 import numpy as np
@@ -174,8 +174,7 @@ def test_stale_frames_are_dropped_not_queued() -> None:
             for n in range(1, 6):
                 sock.sendto(frame(n).raw, (host, int(port)))
             sock.sendto(frame(2).raw, (host, int(port)))  # late, older than 5
-            assert source.wait(1.0)
-            time.sleep(0.05)  # let all six land
+            assert source.wait(5.0)  # readable: all six are queued (tests/waits.py)
             result = loop.tick()
     finally:
         source.close()
@@ -310,4 +309,8 @@ def test_bridge_bench_reports_latency_keys() -> None:
     # the rates are measured in benchmarks/bridge.md
     assert report["frames_answered"] >= 1
     assert report["frames_answered"] + report["frames_dropped_stale"] <= report["frames_sent"]
-    assert 0 < report["frame_latency_us_p50"] <= report["frame_latency_us_p99"]
+    # stamps on one clock: every figure a positive time, and the loop's own frame time
+    # (datagram taken -> written) is a part of each frame's latency (sendto -> written)
+    for key in ("frame_latency_us_p50", "loop_frame_time_us_p50", "engine_step_us_p50"):
+        assert math.isfinite(report[key]) and report[key] > 0, key
+    assert report["loop_frame_time_us_p50"] <= report["frame_latency_us_p50"]

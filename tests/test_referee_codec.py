@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import re
 import socket
-import time
 from pathlib import Path
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from waits import collect
 
 from firmware_bridge.referee import (
     KEY_MAP,
@@ -90,9 +90,6 @@ def test_udp_channel_on_loopback() -> None:
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
             s.sendto(b"nonsense", parse_udp_address(rx.address))
         send_command(RefereeCommand.STOP, rx.address)
-        got: list[RefereeCommand] = []
-        deadline = time.monotonic() + 5.0
-        while len(got) < 3 and time.monotonic() < deadline:
-            got += rx.poll()
+        got = collect(rx.poll, 3, rx)
         assert got == [RefereeCommand.KICKOFF_US, RefereeCommand.PLAY, RefereeCommand.STOP]
         assert rx.bad == 1

@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import math
 import struct
-import time
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from waits import wait_readable
 
 from firmware_bridge import vision_udp as vu
 
@@ -183,12 +183,8 @@ def _send_all(rx: vu.VisionReceiver, datagrams: list[bytes]) -> vu.VisionPacket 
     with vu.VisionSender(rx.address) as tx:
         for d in datagrams:
             tx.send(d)
-    expected = rx.stats.received + len(datagrams)
-    best = None
-    deadline = time.monotonic() + 5.0
-    while rx.stats.received < expected and time.monotonic() < deadline:
-        best = rx.latest() or best
-    return best
+    assert wait_readable(rx), "the datagrams reached the receiver"
+    return rx.latest()  # all of them are queued (tests/waits.py): one drain takes them all
 
 
 def test_receiver_returns_only_newest(receiver: vu.VisionReceiver) -> None:
