@@ -15,6 +15,7 @@ import pytest
 from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state, save_checkpoint
 from host_trainer.config import TrainConfig
 from host_trainer.train import CHECKPOINT, run_training
+from mirosot.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = dict(seed=5, matches=2, trials=4, trial_seconds=4.0, n_joint_teammates=1,
@@ -73,16 +74,20 @@ def test_resume_in_fresh_process_is_bit_identical(tmp_path: Path) -> None:
     assert (straight / "metrics.json").read_text() == (split / "metrics.json").read_text()
 
 
-def test_kill_during_run_then_resume(tmp_path: Path) -> None:
+def test_kill_during_run_then_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`mirosot train` as a subprocess, SIGKILLed right after its first checkpoint, then
+    `mirosot train --resume` (through the CLI, in-process): the same final state as an
+    uninterrupted run with the same config."""
     cfg = TrainConfig(**TINY)
     straight = tmp_path / "straight"
     run_training(cfg, straight, progress=False)
     killed = tmp_path / "killed"
-    code = ("import sys; from host_trainer.config import TrainConfig; "
-            "from host_trainer.train import run_training; "
-            f"run_training(TrainConfig(**{TINY!r}), sys.argv[1], progress=False)")
-    proc = subprocess.Popen([sys.executable, "-c", code, str(killed)], cwd=ROOT,
-                            env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    toml = tmp_path / "tiny.toml"
+    toml.write_text("".join(f"{k} = {v!r}\n" for k, v in TINY.items()))
+    proc = subprocess.Popen([sys.executable, "-m", "mirosot", "train", "--config", str(toml),
+                             "--out", str(killed), "--no-progress"], cwd=ROOT,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
     while not (killed / CHECKPOINT).exists() and proc.poll() is None:
         if time.monotonic() > deadline:
@@ -96,7 +101,10 @@ def test_kill_during_run_then_resume(tmp_path: Path) -> None:
     proc.wait()
     assert proc.returncode == -signal.SIGKILL, "the run ended before it was killed"
     assert load_checkpoint(killed / CHECKPOINT)[1]["trial"] < TINY["trials"]
-    run_training(cfg, killed, resume=True, progress=False)
+    capsys.readouterr()
+    assert main(["train", "--config", str(toml), "--out", str(killed), "--resume",
+                 "--no-progress"]) == 0
+    assert f"trained {TINY['trials']} trials into {killed}" in capsys.readouterr().out
     a, b = _final(straight), _final(killed)
     for k in a:
         assert np.array_equal(a[k], b[k]), k
