@@ -210,3 +210,59 @@ def test_issue21_slot_table_is_refused_by_both_loaders() -> None:
             we = e.step(ball, ours, theirs, "play", frame=k)
             assert (we == g.step(ball, ours, theirs, "play", frame=k)).all()
             assert np.abs(we).max() <= 2000
+
+
+def _damaged(offset: int, value: int, fmt: str = "<i") -> bytes:
+    """The packaged tables with one field overwritten and the CRC recomputed, so the
+    damage passes the checksum and must be caught by the field's own check."""
+    import struct
+    import zlib
+
+    data = bytearray(engine_c.default_tables())
+    struct.pack_into(fmt, data, offset, value)
+    body = bytes(data[:-4])
+    return body + struct.pack("<I", zlib.crc32(body))
+
+
+PNN0 = gt.OFF_Q + 729 * 6 * 4  # the packaged table: q values for m = 0, then class 0
+DAMAGE = [  # (what, offset, value, fmt, error code, words of the message)
+    ("membership width a = 0", gt.OFF_MF, 0, "<i", gt.ERR_MEMBERSHIP, "membership"),
+    ("membership exponent b = 9", gt.OFF_MF + 4, 9, "<i", gt.ERR_MEMBERSHIP, "membership"),
+    ("decision period 0", gt.OFF_PARAMS + 4 * 19, 0, "<i", gt.ERR_PARAM, "parameter"),
+    ("wheel limit 20000 mm/s", gt.OFF_PARAMS + 4 * 23, 20000 * 65536, "<i", gt.ERR_PARAM,
+     "parameter"),
+    ("skill slot 36 = 32767", gt.OFF_PARAMS + 4 * (29 + 36), 32767 * 65536, "<i", gt.ERR_SKILL,
+     r"skill slot 36 \(avoid_clearance"),
+    ("reserved skill slot 45 = 1", gt.OFF_PARAMS + 4 * (29 + 45), 65536, "<i", gt.ERR_SKILL,
+     r"skill slot 45 \(reserved45.*0 only"),
+    ("consequent 7", gt.OFF_CONSEQUENTS + 5, 7, "<B", gt.ERR_CONSEQUENT, "consequent"),
+    ("PNN loss -1", PNN0 + 4, -1, "<i", gt.ERR_PNN, "PNN"),
+    ("PNN samples above the maximum", PNN0 + 8, 65, "<I", gt.ERR_PNN, "PNN"),
+]
+
+
+@pytest.mark.parametrize("what, offset, value, fmt, code, words", DAMAGE,
+                         ids=[d[0] for d in DAMAGE])
+def test_damaged_tables_with_a_recomputed_crc_are_refused(
+        what: str, offset: int, value: int, fmt: str, code: int, words: str, tmp_path,  # noqa: ANN001
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """Tried: the packaged tables damaged in one field, CRC recomputed. The C engine, the
+    golden engine and `mirosot play --tables` refuse them with that field's error (play
+    exits 2 before it opens the radio or the vision port)."""
+    from mirosot.cli import main
+
+    data = _damaged(offset, value, fmt)
+    for cls in (engine_c.Engine, engine_c.GoldenEngine):
+        with pytest.raises(engine_c.TableError, match=words) as err:
+            cls(data)
+        assert err.value.code == code, what
+    path = tmp_path / "damaged.bin"
+    path.write_bytes(data)
+    capsys.readouterr()
+    log = tmp_path / "match.mlog"
+    assert main(["play", "--tables", str(path), "--radio", "loop://", "--vision",
+                 "udp://127.0.0.1:0", "--referee", "none", "--display", "plain",
+                 "--log", str(log)]) == 2
+    err_text = capsys.readouterr().err
+    assert "cannot load tables" in err_text and f"code {code}" in err_text
+    assert not log.exists(), "refused before the match started"
