@@ -307,6 +307,9 @@ class FrameLoop:
     def send_stop(self, reason: StopReason) -> bool:
         """Hand a STOP_ALL packet to the transport; True if it went out whole."""
         ok = self._send(radio.encode_stop(self.seq))
+        flush = getattr(self.transport, "flush", None)
+        if reason is StopReason.EXIT and ok and flush is not None:
+            ok = bool(flush())  # leaving: each stop must be out before the next (or the end)
         self.watchdog.stop_sent(self.clock(), ok)
         self.counters.stops[reason.value] = self.counters.stops.get(reason.value, 0) + 1
         self.last_stop = reason

@@ -7,17 +7,26 @@ the traffic of a real port).
 
 The frame loop must never stop because of the radio, so ``SerialTransport``
 never raises after construction: ``write`` returns False when the bytes did not
-go out, the link state says why, and a port that went away is reopened with
-exponential back-off on later calls, without blocking or sleeping (time comes
-from an injectable clock so the schedule is testable). One caveat: pyserial's
-``socket://`` connect waits up to 5 s for a host that does not answer; on
-loopback a closed port is refused at once.
+go out (counted in ``stats.dropped``), the link state says why, and a port that
+went away is reopened with exponential back-off on later calls (time comes from
+an injectable clock so the schedule is testable).
+
+Nothing that can take long runs on the caller's (the frame loop's) thread: a
+write waits at most ``write_timeout`` (default 5 ms, under a third of a 16.7 ms
+frame at 60 Hz); reopening a lost port (pyserial's ``socket://`` connect waits
+up to 5 s for a host that does not answer) and closing a failed one (closing a
+USB serial port with bytes still queued can wait for them to drain) run on a
+helper thread, started by ``spawn`` (a daemon thread by default; tests pass a
+function that runs it at once). Until the reopened port is handed back, writes
+return False at once. Only the first open, in the constructor, happens on the
+caller's thread: before a match, not during one.
 """
 
 from __future__ import annotations
 
 import enum
 import queue
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -26,7 +35,7 @@ from typing import Any
 import serial
 
 DEFAULT_BAUDRATE = 115200
-DEFAULT_WRITE_TIMEOUT = 0.02  # s; a frame is ~16 ms at 60 Hz
+DEFAULT_WRITE_TIMEOUT = 0.02  # s: how long the writer thread waits for the port
 DEFAULT_BACKOFF_INITIAL = 0.05  # s
 DEFAULT_BACKOFF_MAX = 2.0  # s
 DEFAULT_TIMEOUTS_BEFORE_DOWN = 3
@@ -50,9 +59,22 @@ class LinkStats:
     reopen_attempts: int = 0
     reopens: int = 0  # successful opens after the first
     last_error: str = ""
+    dropped: int = 0  # write() calls whose bytes did not go out (down, reopening, timeout)
+    writer_replaced: int = 0  # of those: a waiting packet replaced by a newer one
 
 
 Opener = Callable[..., Any]
+Spawn = Callable[[Callable[[], None]], None]
+
+
+def spawn_daemon(work: Callable[[], None]) -> None:
+    """Run ``work`` on a new daemon thread (the default ``spawn`` of SerialTransport)."""
+    threading.Thread(target=work, name="radio-reopen", daemon=True).start()
+
+
+def run_now(work: Callable[[], None]) -> None:
+    """Run ``work`` on the calling thread (for tests and single-threaded embedders)."""
+    work()
 
 
 class SerialTransport:
@@ -75,6 +97,8 @@ class SerialTransport:
         timeouts_before_down: int = DEFAULT_TIMEOUTS_BEFORE_DOWN,
         clock: Callable[[], float] = time.monotonic,
         opener: Opener = serial.serial_for_url,
+        spawn: Spawn = spawn_daemon,
+        write_thread: bool = True,
     ) -> None:
         if baudrate <= 0:
             raise ValueError(f"baudrate must be positive, got {baudrate}")
@@ -94,6 +118,12 @@ class SerialTransport:
         self.timeouts_before_down = timeouts_before_down
         self._clock = clock
         self._opener = opener
+        self._spawn = spawn
+        self._lock = threading.Lock()
+        self._opening = False  # an open attempt is running on the helper thread
+        self._handover: tuple[Any, str] | None = None  # (port or None, error) from it
+        self._closed = False
+        self._writer = _PortWriter(url) if write_thread else None
         self.stats = LinkStats()
         self._port: Any = None
         self._delay = backoff_initial
@@ -103,12 +133,13 @@ class SerialTransport:
         self.state = LinkState.DOWN
         # Validate the URL now (ValueError for an unknown scheme), without opening.
         opener(url, do_not_open=True)
-        self._try_open()
+        port, error = self._open_port()
+        self._install(port, error)
 
     # --- opening --------------------------------------------------------
 
-    def _try_open(self) -> bool:
-        self.stats.reopen_attempts += self._ever_opened
+    def _open_port(self) -> tuple[Any, str]:
+        """One open attempt (any thread): (port, "") or (None, the error)."""
         try:
             port = self._opener(
                 self.url,
@@ -117,7 +148,36 @@ class SerialTransport:
                 write_timeout=self.write_timeout,
             )
         except (serial.SerialException, OSError) as err:
-            self._fail(f"open {self.url}: {err}")
+            return None, f"open {self.url}: {err}"
+        return port, ""
+
+    def _open_in_background(self) -> None:
+        """The helper thread's work: open, then hand the result to the caller's thread."""
+        port, error = self._open_port()
+        with self._lock:
+            if not self._closed:
+                self._handover = (port, error)
+                return
+        if port is not None:  # closed meanwhile: nobody will take it
+            _close_quietly(port)
+
+    def _start_reopen(self) -> None:
+        self.stats.reopen_attempts += 1  # every attempt after the constructor's
+        self._opening = True
+        self._spawn(self._open_in_background)
+
+    def _collect(self) -> None:
+        """Take the helper thread's finished open attempt, if there is one."""
+        with self._lock:
+            done, self._handover = self._handover, None
+        if done is None:
+            return
+        self._opening = False
+        self._install(*done)
+
+    def _install(self, port: Any, error: str) -> bool:
+        if port is None:
+            self._fail(error)
             return False
         self._port = port
         if self._ever_opened:
@@ -138,12 +198,10 @@ class SerialTransport:
         self._delay = min(self._delay * 2.0, self.backoff_max)
 
     def _close_port(self) -> None:
+        """Let go of the port; the close itself runs on the helper thread (it may block)."""
         if self._port is not None:
-            try:
-                self._port.close()
-            except (serial.SerialException, OSError):
-                pass  # closing a vanished port may fail; it is gone either way
-            self._port = None
+            port, self._port = self._port, None
+            self._spawn(lambda: _close_quietly(port))
 
     @property
     def next_attempt_in(self) -> float:
@@ -152,23 +210,75 @@ class SerialTransport:
             return 0.0
         return max(0.0, self._next_attempt - self._clock())
 
+    @property
+    def reopening(self) -> bool:
+        """An open attempt is running on the helper thread."""
+        return self._opening
+
     def poll(self) -> LinkState:
-        """Reopen the port if it is down and its back-off has elapsed."""
-        if self.state is LinkState.DOWN and self._clock() >= self._next_attempt:
-            self._try_open()
+        """Take a finished reopen; start one if the port is down and its back-off elapsed.
+        Never waits: the attempt runs on the helper thread (``spawn``)."""
+        if self._opening:
+            self._collect()
+        if (self.state is LinkState.DOWN and not self._opening
+                and self._clock() >= self._next_attempt):
+            self._start_reopen()
+            if self._opening:
+                self._collect()  # spawn may have run it already (run_now)
         return self.state
 
     # --- I/O --------------------------------------------------------------
 
     def write(self, data: bytes) -> bool:
-        """Send ``data``; True only if all of it went out within the write timeout."""
+        """Send ``data``; False (counted in ``stats.dropped``) when it did not go out.
+
+        With the writer thread (the default) the caller never waits for the port: the
+        packet is handed to the thread, and True means it is on its way (written in
+        order after the one the thread is writing, if any). Of two packets handed over
+        while the thread is still writing a third, the older is dropped (newest wins,
+        counted in ``stats.dropped`` and ``writer_replaced``). False means this packet
+        will not go out: the link is down, or an earlier write is found to have failed
+        (taken now: the link goes SLOW or DOWN as with an inline write, and the frame
+        loop's watchdog sees the failure at once). Without the thread
+        (``write_thread=False``) the write runs here and waits up to write_timeout.
+        """
+        ok = self._write_threaded(data) if self._writer is not None else self._write_inline(data)
+        if not ok:
+            self.stats.dropped += 1
+        return ok
+
+    def _write_inline(self, data: bytes) -> bool:
         if self.poll() not in (LinkState.UP, LinkState.SLOW):
             return False
-        try:
-            written = self._port.write(data)
-        except (serial.SerialTimeoutException, queue.Full):
-            # loop:// signals a full buffer past write_timeout with queue.Full, not
-            # SerialTimeoutException: the same slow link for the frame loop.
+        return self._account(len(data), *_port_write(self._port, data))
+
+    def _write_threaded(self, data: bytes) -> bool:
+        assert self._writer is not None
+        taken = self._take_write_result()
+        if self.poll() not in (LinkState.UP, LinkState.SLOW):
+            return False
+        if taken is False:
+            return False  # the earlier packet did not go out: report it, drop this one
+        if self._writer.submit(self._port, data):
+            self.stats.dropped += 1  # an older packet that had not started: replaced
+            self.stats.writer_replaced += 1
+        return True
+
+    def _take_write_result(self) -> bool | None:
+        """Account for the writer thread's finished writes: None if none, else whether all
+        of them went out."""
+        assert self._writer is not None
+        ok: bool | None = None
+        for port, size, outcome, message in self._writer.take_results():
+            if port is not self._port:
+                continue  # a port closed meanwhile (a read error): its outcome is moot
+            went = self._account(size, outcome, message)
+            ok = went if ok is None else ok and went
+        return ok
+
+    def _account(self, size: int, outcome: str, message: str) -> bool:
+        """State and counters after one write of ``size`` bytes ended with ``outcome``."""
+        if outcome == "timeout":
             self.stats.write_timeouts += 1
             self._timeouts_in_row += 1
             if self._timeouts_in_row >= self.timeouts_before_down:
@@ -176,17 +286,23 @@ class SerialTransport:
             else:
                 self.state = LinkState.SLOW
             return False
-        except (serial.SerialException, OSError) as err:
-            self._fail(f"write to {self.url}: {err}")
-            return False
-        if written is not None and written != len(data):
-            self._fail(f"write to {self.url}: {written} of {len(data)} bytes")
+        if outcome == "error":
+            self._fail(f"write to {self.url}: {message}")
             return False
         self._timeouts_in_row = 0
         self.state = LinkState.UP
         self.stats.writes_ok += 1
-        self.stats.bytes_written += len(data)
+        self.stats.bytes_written += size
         return True
+
+    def flush(self, timeout: float = 1.0) -> bool:
+        """Wait (at most ``timeout`` s) until the writer thread has written what it holds,
+        and account for it; True if it is idle and all of that went out. For the exit
+        path and tests, never per frame."""
+        if self._writer is None:
+            return True
+        idle = self._writer.wait_idle(timeout)
+        return idle and self._take_write_result() is not False
 
     def read(self, size: int = 4096) -> bytes:
         """Bytes available now (never blocks); b"" when down or nothing arrived."""
@@ -200,6 +316,15 @@ class SerialTransport:
         return bytes(data)
 
     def close(self) -> None:
+        if self._writer is not None:
+            self.flush(self.write_timeout + 0.5)  # the last packets (exit stops) go out
+            self._writer.stop()
+        with self._lock:
+            self._closed = True
+            done, self._handover = self._handover, None
+        if done is not None and done[0] is not None:  # an attempt already handed back
+            self._spawn(lambda: _close_quietly(done[0]))
+        self._opening = False
         self._close_port()
         self.state = LinkState.CLOSED
 
@@ -208,3 +333,83 @@ class SerialTransport:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _close_quietly(port: Any) -> None:
+    try:
+        port.close()
+    except (serial.SerialException, OSError):
+        pass  # closing a vanished port may fail; it is gone either way
+
+
+def _port_write(port: Any, data: bytes) -> tuple[str, str]:
+    """One pyserial write: ("ok", ""), ("timeout", "") or ("error", message)."""
+    try:
+        written = port.write(data)
+    except (serial.SerialTimeoutException, queue.Full):
+        # loop:// signals a full buffer past write_timeout with queue.Full, not
+        # SerialTimeoutException: the same slow link for the frame loop.
+        return "timeout", ""
+    except (serial.SerialException, OSError) as err:
+        return "error", str(err)
+    if written is not None and written != len(data):
+        return "error", f"{written} of {len(data)} bytes"
+    return "ok", ""
+
+
+class _PortWriter:
+    """The writer thread of a SerialTransport: writes packets in order, one at a time;
+    ``submit`` never waits (a packet still waiting when a newer one comes is replaced)
+    and the transport accounts for each finished write through ``take_result``."""
+
+    def __init__(self, url: str) -> None:
+        self._cv = threading.Condition()
+        self._pending: tuple[Any, bytes] | None = None
+        self._results: list[tuple[Any, int, str, str]] = []
+        self._writing = False
+        self._stopping = False
+        self._thread = threading.Thread(target=self._run, name=f"radio-writer {url}",
+                                        daemon=True)
+        self._thread.start()
+
+    @property
+    def busy(self) -> bool:
+        return self._writing or self._pending is not None
+
+    def submit(self, port: Any, data: bytes) -> bool:
+        """Queue ``data``; True if it replaced a packet that was still waiting."""
+        with self._cv:
+            replaced = self._pending is not None
+            self._pending = (port, data)
+            self._cv.notify_all()
+        return replaced
+
+    def take_results(self) -> list[tuple[Any, int, str, str]]:
+        """(port, size, outcome, message) of each write finished since the last call."""
+        with self._cv:
+            done, self._results = self._results, []
+        return done
+
+    def wait_idle(self, timeout: float) -> bool:
+        with self._cv:
+            return self._cv.wait_for(lambda: not self.busy, timeout)
+
+    def stop(self) -> None:
+        with self._cv:
+            self._stopping = True
+            self._cv.notify_all()
+
+    def _run(self) -> None:
+        while True:
+            with self._cv:
+                self._cv.wait_for(lambda: self._pending is not None or self._stopping)
+                if self._pending is None:
+                    return
+                port, data = self._pending
+                self._pending = None
+                self._writing = True
+            outcome, message = _port_write(port, data)
+            with self._cv:
+                self._results.append((port, len(data), outcome, message))
+                self._writing = False
+                self._cv.notify_all()

@@ -162,6 +162,25 @@ def unpack_vision(data: bytes) -> VisionPacket:
     return VisionPacket(frame, capture_time, ball, teams[0], teams[1], raw=bytes(data))
 
 
+_HEADER = struct.Struct("<4sHHI")  # magic, version, seen mask, frame
+
+
+def peek_frame(data: bytes) -> int:
+    """The frame number of a datagram after the header checks only (size, magic, version,
+    reserved bits; VisionPacketError as ``unpack_vision``): what a receiver needs to pick
+    the newest of a flood without decoding the others."""
+    if len(data) != PACKET_SIZE:
+        raise VisionPacketError("size", f"vision packet is {len(data)} bytes, expected 148")
+    magic, version, mask, frame = _HEADER.unpack_from(data)
+    if magic != MAGIC:
+        raise VisionPacketError("magic", f"bad magic {magic!r}, expected {MAGIC!r}")
+    if version != VERSION:
+        raise VisionPacketError("version", f"vision format version {version}, expected {VERSION}")
+    if mask >> SEEN_BITS:
+        raise VisionPacketError("reserved", f"reserved seen-mask bits set: {mask:#06x}")
+    return int(frame)
+
+
 def _wrap_angle(theta: NDArray[np.float64]) -> NDArray[np.float64]:
     """Into [-pi, pi]; math.remainder is exact, so mirroring twice is the identity."""
     return np.array([math.remainder(float(t), 2.0 * math.pi) for t in theta])
@@ -226,6 +245,7 @@ class VisionStats:
     received: int = 0
     delivered: int = 0
     stale: int = 0  # older than what was already delivered, or superseded in the same drain
+    decoded: int = 0  # datagrams fully decoded (one per call, unless the newest was bad)
     bad: Counter[str] = field(default_factory=Counter)  # by failed check
 
     @property
@@ -240,6 +260,12 @@ class VisionReceiver:
     and dropped; of the good ones only the newest by frame number is returned,
     and never one older than a frame already returned (unless it is older by
     ``restart_gap`` frames or more, which means the vision system restarted).
+
+    A flood (the camera at ten times the frame rate, a replayed capture) costs one
+    full decode per call: every waiting datagram gets the header checks only
+    (``peek_frame``), the newest is picked on its frame number and only it is
+    decoded and range checked; should it fail, the next newest is. The others are
+    counted stale without being decoded (``stats.decoded`` counts full decodes).
     """
 
     MAX_DATAGRAM = 65536  # read whole datagrams so oversized ones are seen as such
@@ -270,9 +296,17 @@ class VisionReceiver:
     def _is_fresh(self, frame: int, reference: int | None) -> bool:
         return reference is None or frame > reference or reference - frame >= self.restart_gap
 
+    def _newest(self, waiting: list[tuple[int, bytes]]) -> int | None:
+        """Index of the datagram the old one-by-one rule would keep (None: none fresh)."""
+        best, reference = None, self._last_frame
+        for i, (frame, _) in enumerate(waiting):
+            if self._is_fresh(frame, reference):
+                best, reference = i, frame
+        return best
+
     def latest(self) -> VisionPacket | None:
         """The newest valid frame that arrived since the last call, or None."""
-        best: VisionPacket | None = None
+        waiting: list[tuple[int, bytes]] = []  # (frame, datagram) past the header checks
         for _ in range(self.MAX_DRAIN):
             try:
                 data = self._sock.recv(self.MAX_DATAGRAM)
@@ -283,17 +317,21 @@ class VisionReceiver:
                 continue
             self.stats.received += 1
             try:
-                packet = unpack_vision(data)
+                waiting.append((peek_frame(data), data))
             except VisionPacketError as err:
                 self.stats.bad[err.reason] += 1
-                continue
-            reference = best.frame if best is not None else self._last_frame
-            if self._is_fresh(packet.frame, reference):
-                if best is not None:
-                    self.stats.stale += 1
-                best = packet
-            else:
-                self.stats.stale += 1
+        best: VisionPacket | None = None
+        while waiting and best is None:
+            index = self._newest(waiting)
+            if index is None:
+                break
+            _, data = waiting.pop(index)
+            self.stats.decoded += 1
+            try:
+                best = unpack_vision(data)
+            except VisionPacketError as err:  # e.g. a coordinate out of range
+                self.stats.bad[err.reason] += 1
+        self.stats.stale += len(waiting)  # superseded or older: never decoded
         if best is not None:
             self._last_frame = best.frame
             self.last_fresh_at = self._clock()

@@ -19,7 +19,7 @@ import pytest
 import serial
 
 from firmware_bridge import radio
-from firmware_bridge.transport import LinkState, SerialTransport
+from firmware_bridge.transport import LinkState, SerialTransport, run_now
 
 WHEELS = np.arange(10).reshape(5, 2) * 10
 
@@ -82,12 +82,15 @@ def sink() -> Iterator[TcpSink]:
     server.stop()
 
 
-def test_loop_url_round_trip() -> None:
-    # Tried: radio packets through pyserial's loop://, read back and decoded.
-    with SerialTransport("loop://") as link:
+@pytest.mark.parametrize("write_thread", [True, False])
+def test_loop_url_round_trip(write_thread: bool) -> None:
+    # Tried: radio packets through pyserial's loop://, read back and decoded; one packet
+    # per frame: the writer thread has written each before the next (flush waits for it)
+    with SerialTransport("loop://", write_thread=write_thread) as link:
         assert link.state is LinkState.UP
         for seq in range(5):
             assert link.write(radio.encode(WHEELS, seq))
+            assert link.flush()
         decoder = radio.Decoder()
         packets = decoder.feed(link.read())
         assert [p.seq for p in packets] == [0, 1, 2, 3, 4]
@@ -143,6 +146,7 @@ def test_missing_port_starts_down_and_backs_off() -> None:
         backoff_max=0.4,
         clock=lambda: now[0],
         opener=opener,
+        spawn=run_now,  # the schedule on the fake clock; the helper thread is tested below
     )
     assert link.state is LinkState.DOWN and "open" in link.stats.last_error
     for _ in range(400):  # 4 s of 10 ms frames
@@ -182,7 +186,7 @@ def test_port_vanishes_and_comes_back() -> None:
         assert wait_until(lambda: keep_writing_until(LinkState.UP))
         assert link.stats.reopens >= 1
         marker = radio.encode(WHEELS, 60000)
-        assert link.write(marker)
+        assert link.flush() and link.write(marker)
         assert wait_until(lambda: marker in bytes(server.received))
     finally:
         link.close()
@@ -200,7 +204,7 @@ def test_slow_port_write_timeout() -> None:
     # other end drains it the link reopens.
     master, slave, name = _pty()
     link = SerialTransport(name, baudrate=57600, write_timeout=0.05, backoff_initial=0.02,
-                           timeouts_before_down=3)  # fmt: skip
+                           timeouts_before_down=3, write_thread=False)  # fmt: skip
     try:
         assert link.state is LinkState.UP
         chunk = b"\x55" * 4096

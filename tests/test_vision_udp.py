@@ -206,15 +206,43 @@ def test_receiver_returns_only_newest(receiver: vu.VisionReceiver) -> None:
     assert receiver.seconds_since_fresh() == pytest.approx(0.25)
 
 
+HEADER_REASONS = {"size", "magic", "version", "reserved"}
+
+
 def test_receiver_counts_and_drops_bad_packets(receiver: vu.VisionReceiver) -> None:
     # Tried: every malformed, truncated, oversized and out-of-range packet of BAD_PACKETS
     # interleaved with good ones; the loop must never raise and must get the good frame.
+    # Header failures are always counted bad; a datagram that fails only the range checks
+    # is counted bad when it is decoded (as frame 9 here, newer than the good frame 3), and
+    # stale when a newer frame superseded it undecoded (as frame 1).
     bad = [data for data, _ in BAD_PACKETS.values()]
-    got = _send_all(receiver, [*bad[:8], vu.pack_vision(**good_frame(3)), *bad[8:]])
+    newer = [_corrupt(data, 8, "<I", 9) for data, reason in BAD_PACKETS.values()
+             if reason not in HEADER_REASONS]  # the same range failures, as frame 9
+    got = _send_all(receiver, [*bad[:8], vu.pack_vision(**good_frame(3)), *bad[8:], *newer])
     assert got is not None and got.frame == 3
-    assert receiver.stats.bad_total == len(bad)
-    expected = {}
+    expected: dict[str, int] = {}
     for _, reason in BAD_PACKETS.values():
-        expected[reason] = expected.get(reason, 0) + 1
+        expected[reason] = expected.get(reason, 0) + 1  # header ones, and the frame-9 copies
     assert dict(receiver.stats.bad) == expected
+    old_range_failures = sum(r not in HEADER_REASONS for _, r in BAD_PACKETS.values())
+    assert receiver.stats.stale == old_range_failures
+    assert receiver.stats.decoded == len(newer) + 1  # each frame-9 one, then frame 3
     assert receiver.latest() is None
+
+
+def test_flood_decodes_only_the_newest(receiver: vu.VisionReceiver,
+                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Tried: ten times the frame rate, 10 datagrams (in shuffled order) waiting at each
+    of 30 loop iterations: each call returns that round's newest and decodes it alone;
+    the other 9 get the header checks only and are counted stale."""
+    decoded: list[int] = []
+    real = vu.unpack_vision
+    monkeypatch.setattr(vu, "unpack_vision", lambda d: decoded.append(1) or real(d))
+    rng = np.random.default_rng(4)
+    for k in range(30):
+        order = rng.permutation(10) + 10 * k + 1
+        got = _send_all(receiver, [vu.pack_vision(**good_frame(int(n))) for n in order])
+        assert got is not None and got.frame == 10 * k + 10
+        assert len(decoded) == k + 1 == receiver.stats.decoded
+    assert receiver.stats.received == 300 and receiver.stats.stale == 270
+    assert receiver.stats.delivered == 30 and receiver.stats.bad_total == 0
