@@ -106,7 +106,8 @@ def _play(args: argparse.Namespace) -> int:
         except ValueError as err:
             return _fail(f"--radio {args.radio}: {err}")
         try:
-            log = MatchLogWriter(args.log, hashlib.sha256(tables).digest(), engine_version())
+            log = MatchLogWriter(args.log, hashlib.sha256(tables).digest(), engine_version(),
+                                 background=True)  # the disk off the frame thread
         except OSError as err:
             return _fail(f"cannot create match log {args.log}: {err}")
         stack.callback(log.close)

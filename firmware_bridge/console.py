@@ -11,14 +11,22 @@ packets first). The same referee commands arrive over UDP from scripts
 Without a terminal on stdin (CI, a service) keys are off and only UDP commands
 count; without a terminal on stdout the display is a plain status line every
 few seconds on stderr instead of the rich Live panel.
+
+Drawing never holds up a frame: ``show`` (called by the frame loop after each
+tick) only takes the loop's status snapshot when a refresh is due and hands it to
+a drawing thread, newest first; a terminal that is slow or stuck (a paused
+``ssh``, a full pipe) costs snapshots (``draws_skipped``), never frames, and an
+error while drawing is shown in the next status it manages to draw.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import select
 import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import IO, Any
@@ -84,6 +92,7 @@ class Console:
         display: str = "auto",
         out: IO[str] | None = None,
         clock: Callable[[], float] = time.monotonic,
+        draw_thread: bool = True,
     ) -> None:
         if display not in DISPLAY_MODES:
             raise ValueError(f"display must be one of {DISPLAY_MODES}, got {display!r}")
@@ -108,6 +117,15 @@ class Console:
         self.display = display
         self._live: Any = None
         self._next_show = -math.inf
+        self._draw_thread = draw_thread
+        self._cv = threading.Condition()
+        self._pending: LoopStatus | None = None
+        self._drawing = False
+        self._stopping = False
+        self._drawer: threading.Thread | None = None
+        self.draws = 0  # snapshots drawn
+        self.draws_skipped = 0  # snapshots replaced by a newer one before they were drawn
+        self.draw_error = ""
 
     @property
     def keyboard(self) -> bool:
@@ -152,27 +170,82 @@ class Console:
     # --- display ---------------------------------------------------------------
 
     def show(self, status: Callable[[], LoopStatus]) -> None:
-        """Refresh the display if it is due (called by the loop after each tick)."""
+        """Refresh the display if it is due (called by the loop after each tick): the
+        snapshot is taken here, the drawing happens on the drawing thread."""
         if self.display == "off":
             return
         now = self._clock()
         if now < self._next_show:
             return
+        self._next_show = now + (LIVE_REFRESH_S if self.display == "live" else PLAIN_REFRESH_S)
+        snapshot = status()
+        if not self._draw_thread:
+            self._draw_safely(snapshot)
+            return
+        with self._cv:
+            if self._pending is not None:
+                self.draws_skipped += 1
+            self._pending = snapshot
+            self._cv.notify_all()
+        if self._drawer is None:
+            self._drawer = threading.Thread(target=self._draw_loop, name="console-draw",
+                                            daemon=True)
+            self._drawer.start()
+
+    def wait_drawn(self, timeout: float = 5.0) -> bool:
+        """Block until the drawing thread has drawn every snapshot handed to it (tests)."""
+        with self._cv:
+            return self._cv.wait_for(lambda: self._pending is None and not self._drawing,
+                                     timeout)
+
+    def _draw_loop(self) -> None:
+        while True:
+            with self._cv:
+                self._cv.wait_for(lambda: self._pending is not None or self._stopping)
+                if self._pending is None:
+                    return
+                snapshot, self._pending = self._pending, None
+                self._drawing = True
+            self._draw_safely(snapshot)
+            with self._cv:
+                self._drawing = False
+                self._cv.notify_all()
+
+    def _draw_safely(self, snapshot: LoopStatus) -> None:
+        if self.draw_error:
+            snapshot = dataclasses.replace(snapshot, display_error=self.draw_error)
+        try:
+            self._draw(snapshot)
+        except Exception as err:  # noqa: BLE001 - a display must never end the match
+            self.draw_error = f"display failed: {type(err).__name__}: {err}"
+        else:
+            self.draws += 1
+
+    def _draw(self, snapshot: LoopStatus) -> None:
         if self.display == "live":
-            self._next_show = now + LIVE_REFRESH_S
             if self._live is None:
                 from rich.live import Live
 
-                self._live = Live(render_status(status(), self), auto_refresh=False,
+                self._live = Live(render_status(snapshot, self), auto_refresh=False,
                                   transient=False)
                 self._live.start()
-            self._live.update(render_status(status(), self), refresh=True)
+            self._live.update(render_status(snapshot, self), refresh=True)
         else:
-            self._next_show = now + PLAIN_REFRESH_S
-            print(status_line(status(), self.score), file=self._out, flush=True)
+            print(status_line(snapshot, self.score), file=self._out, flush=True)
 
-    def close(self) -> None:
-        if self._live is not None:
+    def close(self, timeout: float = 1.0) -> None:
+        """Stop drawing (waits at most ``timeout`` s for a draw in progress: a stuck
+        terminal does not hold up the exit) and release the terminal and the socket."""
+        stuck = False
+        if self._drawer is not None:
+            with self._cv:
+                self._stopping = True
+                self._pending = None
+                self._cv.notify_all()
+            self._drawer.join(timeout)
+            stuck = self._drawer.is_alive()
+            self._drawer = None
+        if self._live is not None and not stuck:
             self._live.stop()
             self._live = None
         if self._terminal is not None:
@@ -201,7 +274,7 @@ def status_line(s: LoopStatus, score: list[int]) -> str:
     return (f"[{s.game_state} side={s.side} score {score[0]}:{score[1]}] "
             f"frames={s.frames} {s.frame_rate_hz:.1f} Hz p50={_ms(s.frame_ms_p50)} "
             f"p99={_ms(s.frame_ms_p99)} vision age={age} bad={s.vision_bad} "
-            f"link={s.link_state}{watch} actions="
+            f"link={s.link_state} dropped={s.link_dropped}{watch} actions="
             + ",".join(ACTION_NAMES.get(a, str(a)) for a in s.actions))
 
 
@@ -225,11 +298,14 @@ def render_status(s: LoopStatus, console: Console | None = None) -> Any:
                    f"watchdog trips {s.watchdog_trips}")
     link_style = "green" if s.link_state == "up" else "bold red"
     health.add_row("radio link", Text(f"{s.link_state}  errors {s.link_errors} reopens "
-                                      f"{s.link_reopens} {s.link_last_error}", style=link_style))
+                                      f"{s.link_reopens} dropped {s.link_dropped} "
+                                      f"{s.link_last_error}", style=link_style))
     stops = ", ".join(f"{k} {v}" for k, v in s.stops.items()) or "none"
     health.add_row("stop packets", f"{stops}; engine errors {s.engine_errors}")
     if s.log_error:
         health.add_row("match log", Text(s.log_error, style="bold red"))
+    if s.display_error:
+        health.add_row("display", Text(s.display_error, style="bold red"))
     robots = Table(title="robots", box=None)
     for column in ("robot", "action", "left mm/s", "right mm/s"):
         robots.add_column(column)

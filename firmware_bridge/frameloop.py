@@ -214,6 +214,8 @@ class LoopStatus:
     stops: dict[str, int]
     engine_errors: int
     log_error: str = ""
+    link_dropped: int = 0  # radio packets that did not go out (down, slow, replaced)
+    display_error: str = ""  # set by the console when it cannot draw
 
 
 @dataclass(frozen=True)
@@ -414,5 +416,6 @@ class FrameLoop:
             stops=dict(self.counters.stops),
             engine_errors=self.counters.engine_errors,
             log_error=self.log_error,
+            link_dropped=getattr(link_stats, "dropped", self.counters.write_failures),
         )
 

@@ -19,7 +19,9 @@ from __future__ import annotations
 import enum
 import hashlib
 import os
+import queue
 import struct
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -98,7 +100,16 @@ class MatchLogWriter:
     ``fsync=True`` also forces output records to disk (survives power loss, at
     the cost of a disk sync per frame). Write errors (disk full) raise OSError:
     the caller decides whether the match goes on without a log.
+
+    ``background=True`` (what ``mirosot play`` uses) keeps the disk off the caller's
+    thread: an append encodes the record (its time taken now, so order and times are
+    the caller's) and hands it to a writer thread that writes and flushes (and
+    fsyncs). A write error there is raised, as OSError, by the next append; a disk
+    that stalls for longer than ``max_pending`` records (a minute at 60 Hz by
+    default) is reported the same way. ``close`` waits for every record handed over.
     """
+
+    MAX_PENDING = 3 * 3600  # vision + output (+ referee) records: about a minute
 
     def __init__(
         self,
@@ -108,6 +119,8 @@ class MatchLogWriter:
         *,
         fsync: bool = False,
         clock: Callable[[], float] = time.monotonic,
+        background: bool = False,
+        max_pending: int = MAX_PENDING,
     ) -> None:
         header = encode_header(tables_sha256, engine_version, time.time())
         self.path = Path(path)
@@ -116,11 +129,41 @@ class MatchLogWriter:
         self._clock = clock
         self._t0 = clock()
         self.records_written = 0
+        self._max_pending = max_pending
+        self._queue: queue.SimpleQueue[tuple[bytes, bool] | None] | None = None
+        self._thread: threading.Thread | None = None
+        self.error: OSError | None = None  # the writer thread's failure, if any
         self._write(header, sync=True)
+        if background:
+            self._queue = queue.SimpleQueue()
+            self._thread = threading.Thread(target=self._drain, name="match-log", daemon=True)
+            self._thread.start()
+
+    def _drain(self) -> None:
+        assert self._queue is not None
+        while (item := self._queue.get()) is not None:
+            if self.error is not None:
+                continue  # the log is broken: take the rest, write nothing
+            try:
+                self._write_now(*item)
+            except OSError as err:
+                self.error = err
 
     def _write(self, data: bytes, sync: bool = False) -> None:
         if self._file is None:
             raise ValueError(f"match log {self.path} is closed")
+        if self._queue is None:
+            self._write_now(data, sync)
+            return
+        if self.error is not None:
+            raise OSError(f"match log {self.path}: {self.error}")
+        if self._queue.qsize() >= self._max_pending:
+            self.error = OSError(f"the disk took none of the last {self._max_pending} records")
+            raise OSError(f"match log {self.path}: {self.error}")
+        self._queue.put((data, sync))
+
+    def _write_now(self, data: bytes, sync: bool) -> None:
+        assert self._file is not None
         self._file.write(data)
         self._file.flush()
         if sync and self._fsync:
@@ -145,6 +188,10 @@ class MatchLogWriter:
         self._append(RecordKind.OUTPUT, radio_bytes, sync=True)
 
     def close(self) -> None:
+        if self._queue is not None and self._thread is not None:
+            self._queue.put(None)
+            self._thread.join()  # every record handed over is on disk (or self.error says)
+            self._queue, self._thread = None, None
         if self._file is not None:
             self._file.close()
             self._file = None

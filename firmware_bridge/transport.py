@@ -239,7 +239,10 @@ class SerialTransport:
         counted in ``stats.dropped`` and ``writer_replaced``). False means this packet
         will not go out: the link is down, or an earlier write is found to have failed
         (taken now: the link goes SLOW or DOWN as with an inline write, and the frame
-        loop's watchdog sees the failure at once). Without the thread
+        loop's watchdog sees the failure at once). After a failed write the thread
+        drops what was waiting and takes nothing until the failure is taken, so the
+        first packet after a fault is the one the watchdog chose then (a stop).
+        Without the thread
         (``write_thread=False``) the write runs here and waits up to write_timeout.
         """
         ok = self._write_threaded(data) if self._writer is not None else self._write_inline(data)
@@ -259,7 +262,11 @@ class SerialTransport:
             return False
         if taken is False:
             return False  # the earlier packet did not go out: report it, drop this one
-        if self._writer.submit(self._port, data):
+        outcome = self._writer.submit(self._port, data)
+        if outcome == "refused":  # a write failed just now: take it, drop this one
+            self._take_write_result()
+            return False
+        if outcome == "replaced":
             self.stats.dropped += 1  # an older packet that had not started: replaced
             self.stats.writer_replaced += 1
         return True
@@ -296,13 +303,17 @@ class SerialTransport:
         return True
 
     def flush(self, timeout: float = 1.0) -> bool:
-        """Wait (at most ``timeout`` s) until the writer thread has written what it holds,
-        and account for it; True if it is idle and all of that went out. For the exit
-        path and tests, never per frame."""
+        """Wait (at most ``timeout`` s) until the writer thread has written what it holds;
+        True if it is idle and all of that went out (then counted in ``stats``); a
+        failure is left for the next ``write`` to take (it reaches the caller there, as
+        always). For the exit path and tests, never per frame."""
         if self._writer is None:
             return True
         idle = self._writer.wait_idle(timeout)
-        return idle and self._take_write_result() is not False
+        if self._writer.failed:
+            return False
+        self._take_write_result()  # all went out: count them now
+        return idle
 
     def read(self, size: int = 4096) -> bytes:
         """Bytes available now (never blocks); b"" when down or nothing arrived."""
@@ -318,6 +329,7 @@ class SerialTransport:
     def close(self) -> None:
         if self._writer is not None:
             self.flush(self.write_timeout + 0.5)  # the last packets (exit stops) go out
+            self._take_write_result()
             self._writer.stop()
         with self._lock:
             self._closed = True
@@ -376,13 +388,22 @@ class _PortWriter:
     def busy(self) -> bool:
         return self._writing or self._pending is not None
 
-    def submit(self, port: Any, data: bytes) -> bool:
-        """Queue ``data``; True if it replaced a packet that was still waiting."""
+    @property
+    def failed(self) -> bool:
+        """A failed write is waiting to be taken."""
         with self._cv:
+            return any(outcome != "ok" for _, _, outcome, _ in self._results)
+
+    def submit(self, port: Any, data: bytes) -> str:
+        """Queue ``data``: "queued", "replaced" (a packet still waiting was dropped for
+        it) or "refused" (a failed write is waiting to be taken)."""
+        with self._cv:
+            if any(outcome != "ok" for _, _, outcome, _ in self._results):
+                return "refused"
             replaced = self._pending is not None
             self._pending = (port, data)
             self._cv.notify_all()
-        return replaced
+        return "replaced" if replaced else "queued"
 
     def take_results(self) -> list[tuple[Any, int, str, str]]:
         """(port, size, outcome, message) of each write finished since the last call."""
@@ -411,5 +432,7 @@ class _PortWriter:
             outcome, message = _port_write(port, data)
             with self._cv:
                 self._results.append((port, len(data), outcome, message))
+                if outcome != "ok":
+                    self._pending = None  # written after a failure it would overtake a stop
                 self._writing = False
                 self._cv.notify_all()

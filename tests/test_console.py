@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import os
 import pty
+import threading
 
 from rich.console import Console as RichConsole
 from waits import wait_readable
 
+from engine_c import Engine
 from firmware_bridge.console import Console, TerminalKeys, render_status, status_line
+from firmware_bridge.frameloop import FrameLoop
 from firmware_bridge.referee import KEY_MAP, RefereeCommand, send_command
-from tests.test_frameloop import frame, make_loop
+from tests.test_frameloop import Clock, FakeTransport, FakeVision, decode, frame, make_loop
 
 
 def text_of(renderable: object) -> str:
@@ -113,9 +117,12 @@ def test_plain_display_prints_a_status_line() -> None:
     console = Console(keys=None, display="plain", out=out, clock=lambda: t[0])
     loop, *_ = make_loop()
     console.show(loop.status)
+    assert console.wait_drawn()
     console.show(loop.status)  # not due yet
     t[0] += 10
     console.show(loop.status)
+    assert console.wait_drawn()
+    console.close()
     lines = out.getvalue().splitlines()
     assert len(lines) == 2 and "vision age=never" in lines[0] and "STOPPED" in lines[0]
     assert status_line(loop.status(), [0, 0]).startswith("[stop side=left")
@@ -128,6 +135,70 @@ def test_live_display_starts_refreshes_and_stops() -> None:
     console.show(loop.status)
     t[0] += 1
     console.show(loop.status)
+    assert console.wait_drawn()
     assert console._live is not None  # noqa: SLF001
     console.close()
     assert console._live is None  # noqa: SLF001
+
+
+class StuckOut(io.StringIO):
+    """A terminal that cannot take output: every write blocks until released."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.release = threading.Event()
+        self.entered = threading.Event()
+
+    def write(self, text: str) -> int:
+        self.entered.set()
+        self.release.wait(30)
+        return super().write(text)
+
+
+def test_a_console_that_cannot_draw_does_not_hold_up_frames() -> None:
+    """Tried: the display's output blocks for good in the first draw (a paused terminal).
+    The frame loop goes on at 60 Hz on a fake clock for 20 s, answering every frame, each
+    tick's show() returns, the snapshots pile up as skipped (newest kept), and close()
+    gives up on the stuck drawing thread after its timeout instead of hanging."""
+    clock = Clock()
+    out = StuckOut()
+    console = Console(keys=None, display="plain", out=out, clock=clock)
+    vision, transport = FakeVision(), FakeTransport()
+    loop = FrameLoop(Engine(), transport, vision, game_state=RefereeCommand.PLAY, clock=clock)
+    for n in range(1, 1201):
+        vision.put(frame(n))
+        loop.tick()
+        console.show(loop.status)
+        clock.t += 1 / 60
+        if n == 1:
+            assert out.entered.wait(5.0), "the drawing thread is stuck in its first write"
+    assert loop.counters.frames == 1200 and len(transport.written) == 1200
+    assert all(not decode(d).stop_all for d in transport.written), "commands kept flowing"
+    assert console.draws == 0 and console.draws_skipped >= 1
+    console.close(timeout=0.05)
+    out.release.set()
+
+
+def test_a_display_error_is_shown_not_raised() -> None:
+    """Tried: the display's output raises on every write (a closed pipe): show() never
+    raises, the loop goes on, and once output works again the error is on the display."""
+    class Broken(io.StringIO):
+        broken = True
+
+        def write(self, text: str) -> int:
+            if self.broken:
+                raise OSError(32, "Broken pipe")
+            return super().write(text)
+
+    clock, out = Clock(), Broken()
+    console = Console(keys=None, display="plain", out=out, clock=clock, draw_thread=False)
+    loop = FrameLoop(Engine(), FakeTransport(), FakeVision(), clock=clock)
+    console.show(loop.status)
+    assert console.draws == 0 and "Broken pipe" in console.draw_error
+    out.broken = False
+    clock.t += 10
+    console.show(loop.status)
+    assert console.draws == 1
+    assert "display failed: BrokenPipeError" in text_of(render_status(
+        dataclasses.replace(loop.status(), display_error=console.draw_error), console))
+    console.close()

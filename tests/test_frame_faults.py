@@ -1,0 +1,257 @@
+"""Fault injection on the match computer: nothing that can block runs on the frame thread.
+
+Each test drives the real FrameLoop with the real SerialTransport / MatchLogWriter /
+VisionReceiver around an injected fault: a radio port that vanishes and takes long to
+come back, a port that stops taking bytes, a disk that stalls, ten times the vision
+rate (the console that cannot draw is in tests/test_console.py). Time is a fake clock
+wherever the loop reads one; the claim "the frame thread never blocks" is checked by
+what can be observed without a wall clock: every blocking call of the fault is made on
+another thread, and every frame offered is answered (the engine's packet, or a stop
+while the link is in fault) while the fault lasts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import socket
+import threading
+from typing import Any
+
+import serial
+from waits import wait_readable
+
+from engine_c import Engine, default_tables
+from firmware_bridge.frameloop import FrameLoop, UdpVisionSource, engine_version
+from firmware_bridge.matchlog import MatchLogWriter
+from firmware_bridge.referee import RefereeCommand
+from firmware_bridge.replay import verify
+from firmware_bridge.transport import LinkState, SerialTransport
+from tests.test_frameloop import Clock, FakeVision, decode, frame
+
+FRAME_S = 1 / 60
+
+
+class FakePort:
+    """A pyserial-like port: records which thread called it; faults on demand."""
+
+    def __init__(self, write_timeout: float) -> None:
+        self.write_timeout = write_timeout
+        self.written: list[bytes] = []
+        self.vanished = False
+        self.stalled = threading.Event()  # set: write blocks like a full buffer, then times out
+        self.timed_out = threading.Event()
+        self.threads: set[str] = set()
+
+    def write(self, data: bytes) -> int:
+        self.threads.add(threading.current_thread().name)
+        if self.vanished:
+            raise serial.SerialException("device reports readiness to read but returned no data")
+        if self.stalled.is_set():
+            # pyserial: wait up to write_timeout for room, then SerialTimeoutException
+            threading.Event().wait(self.write_timeout)
+            self.timed_out.set()
+            raise serial.SerialTimeoutException("Write timeout")
+        self.written.append(bytes(data))
+        return len(data)
+
+    def read(self, size: int = 1) -> bytes:
+        return b""
+
+    def close(self) -> None:
+        self.threads.add(threading.current_thread().name)
+
+
+class Radio:
+    """The opener of a SerialTransport: the first port at once; a reopen blocks (on the
+    helper thread, if the transport is right) until ``plug_in`` is set."""
+
+    def __init__(self) -> None:
+        self.ports: list[FakePort] = []
+        self.plug_in = threading.Event()
+        self.opening = threading.Event()
+        self.open_threads: list[str] = []
+
+    def __call__(self, url: str, **kwargs: Any) -> Any:
+        if kwargs.get("do_not_open"):
+            return None
+        self.open_threads.append(threading.current_thread().name)
+        if self.ports:  # a reopen: a slow connect (socket:// waits up to 5 s)
+            self.opening.set()
+            if not self.plug_in.wait(30):
+                raise serial.SerialException("never plugged in")
+        port = FakePort(kwargs["write_timeout"])
+        self.ports.append(port)
+        return port
+
+
+def _ticks(loop: FrameLoop, vision: FakeVision, clock: Clock, first: int, count: int,
+           settle: bool = False) -> None:
+    """Frames ``first`` .. on the fake clock; ``settle``: let the writer thread finish
+    each packet before the next frame, as a real frame period does (otherwise the ticks
+    come faster than any thread and the newest packet replaces the waiting one)."""
+    for n in range(first, first + count):
+        vision.put(frame(n))
+        assert loop.tick().vision_frame == n, "every frame offered is answered"
+        clock.t += FRAME_S
+        if settle:
+            flush = getattr(loop.transport, "flush", None)
+            if flush is not None:
+                flush()
+
+
+def _sent(port: FakePort) -> list[bool]:
+    """stop_all of each packet the port took, in order."""
+    return [decode(d).stop_all for d in port.written]
+
+
+MAIN = threading.main_thread().name
+
+
+def test_port_vanishes_and_comes_back_slowly() -> None:
+    """Tried: the radio port fails mid-match and its reopen takes as long as the test
+    wants (a socket:// connect to a host that does not answer). The frame loop answers
+    every frame meanwhile, the reopen runs on the helper thread, the dropped packets are
+    counted and shown, the first packet on the new port is a stop, then engine packets."""
+    clock, radio_ = Clock(), Radio()
+    transport = SerialTransport("socket://radio:1", opener=radio_, clock=clock,
+                                backoff_initial=0.05)
+    vision = FakeVision()
+    loop = FrameLoop(Engine(), transport, vision, game_state=RefereeCommand.PLAY, clock=clock)
+    first = radio_.ports[0]
+    _ticks(loop, vision, clock, 1, 30, settle=True)
+    assert transport.flush() and _sent(first) == [False] * 30
+    first.vanished = True
+    _ticks(loop, vision, clock, 31, 5)  # the failed write is taken, the link goes down
+    assert transport.state is LinkState.DOWN
+    assert radio_.opening.wait(5.0), "a reopen started"
+    _ticks(loop, vision, clock, 36, 120)  # two seconds with the reopen stuck
+    assert transport.reopening and transport.state is LinkState.DOWN
+    assert loop.counters.frames == 155
+    status = loop.status()
+    assert status.link_state == "down" and status.link_dropped >= 120
+    assert status.watchdog == "link error"
+    radio_.plug_in.set()
+    for n in range(156, 400):  # until the new port is handed over and takes packets
+        _ticks(loop, vision, clock, n, 1, settle=True)
+        if len(radio_.ports) == 2 and transport.flush() and len(radio_.ports[1].written) >= 5:
+            break
+    second = radio_.ports[1]
+    assert _sent(second)[0], "after the outage the robots hear a stop first"
+    assert not any(_sent(second)[1:]), "then the engine's commands again"
+    assert transport.stats.reopens == 1 and loop.counters.stops.get("link error", 0) >= 1
+    assert radio_.open_threads[0] == MAIN  # the constructor's open, before the match
+    assert MAIN not in radio_.open_threads[1:], "reopening ran off the frame thread"
+    assert MAIN not in first.threads | second.threads, "writes and closes too"
+    transport.close()
+
+
+def test_port_that_stops_taking_bytes() -> None:
+    """Tried: the radio stops taking bytes for a second (a full buffer: each write waits
+    its timeout, then fails). Every frame is still answered at once; the stalled writes
+    happen on the writer thread; the timeouts make the link SLOW and the watchdog send
+    stops; when the port drains, a stop goes out first and engine packets follow."""
+    clock, radio_ = Clock(), Radio()
+    transport = SerialTransport("socket://radio:1", opener=radio_, clock=clock,
+                                write_timeout=0.02, timeouts_before_down=1000)
+    vision = FakeVision()
+    loop = FrameLoop(Engine(), transport, vision, game_state=RefereeCommand.PLAY, clock=clock)
+    port = radio_.ports[0]
+    _ticks(loop, vision, clock, 1, 10, settle=True)
+    assert transport.flush()
+    port.stalled.set()
+    _ticks(loop, vision, clock, 11, 1)
+    assert port.timed_out.wait(5.0)
+    n = 12
+    while loop.counters.stops.get("link error", 0) == 0 and n < 600:  # bounded: frames
+        _ticks(loop, vision, clock, n, 1)
+        n += 1
+    assert loop.counters.stops.get("link error", 0) >= 1, "the watchdog saw the stall"
+    _ticks(loop, vision, clock, n, 60)  # a second more of stalled radio
+    n += 60
+    status = loop.status()
+    assert status.link_state == "slow" and status.link_dropped >= 1
+    assert transport.stats.write_timeouts >= 1 and loop.counters.frames == n - 1
+    before = len(port.written)
+    port.stalled.clear()
+    for k in range(n, n + 600):
+        _ticks(loop, vision, clock, k, 1, settle=True)
+        if transport.flush() and len(port.written) >= before + 3:
+            break
+    after = _sent(port)[before:]
+    assert after[0] and not any(after[1:]), "a stop first, then engine packets"
+    assert transport.state is LinkState.UP
+    assert MAIN not in port.threads, "no write on the frame thread"
+    transport.close()
+
+
+class StallingFile:
+    """A file whose writes block until ``release`` (a disk that stalls)."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.release = threading.Event()
+        self.threads: set[str] = set()
+
+    def write(self, data: bytes) -> int:
+        self.threads.add(threading.current_thread().name)
+        self.release.wait(30)
+        return int(self.inner.write(data))
+
+    def flush(self) -> None:
+        self.inner.flush()
+
+    def fileno(self) -> int:
+        return int(self.inner.fileno())
+
+    def close(self) -> None:
+        self.inner.close()
+
+
+def test_a_stalled_disk_does_not_hold_up_frames(tmp_path: Any) -> None:
+    """Tried: the match log's disk stalls for 300 frames. The frames are answered, the
+    records wait in the writer thread's queue, and once the disk moves the log holds every
+    record in order and replays identically."""
+    clock = Clock()
+    path = tmp_path / "stall.mlog"
+    log = MatchLogWriter(path, hashlib.sha256(default_tables()).digest(), engine_version(),
+                         clock=clock, background=True)
+    stalling = StallingFile(log._file)  # noqa: SLF001 - the fault goes under the writer
+    log._file = stalling  # type: ignore[assignment]  # noqa: SLF001
+    radio_ = Radio()
+    transport = SerialTransport("socket://radio:1", opener=radio_, clock=clock)
+    vision = FakeVision()
+    loop = FrameLoop(Engine(), transport, vision, log=log, game_state=RefereeCommand.PLAY,
+                     clock=clock)
+    _ticks(loop, vision, clock, 1, 300)
+    assert loop.counters.frames == 300 and loop.log_error == ""
+    stalling.release.set()
+    transport.close()
+    log.close()
+    assert MAIN not in stalling.threads, "no disk write on the frame thread"
+    report = verify(path, default_tables())
+    assert report.identical and report.engine_outputs == 300, report.summary()
+
+
+def test_ten_times_the_vision_rate() -> None:
+    """Tried: 10 datagrams per frame on loopback UDP for 60 frames (600 Hz). Each tick
+    answers the newest of its 10 and decodes that one only; the rest count as stale."""
+    source = UdpVisionSource("udp://127.0.0.1:0")
+    host, port = source.address[len("udp://"):].split(":")
+    radio_ = Radio()
+    clock = Clock()
+    transport = SerialTransport("socket://radio:1", opener=radio_, clock=clock)
+    loop = FrameLoop(Engine(), transport, source, game_state=RefereeCommand.PLAY, clock=clock)
+    try:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            for k in range(60):
+                for n in range(10 * k + 1, 10 * k + 11):
+                    sock.sendto(frame(n).raw, (host, int(port)))
+                assert wait_readable(source.receiver)
+                assert loop.tick().vision_frame == 10 * k + 10
+                clock.t += FRAME_S
+    finally:
+        source.close()
+        transport.close()
+    stats = source.stats
+    assert loop.counters.frames == 60 and stats.decoded == 60
+    assert stats.received == 600 and stats.stale == 540 and stats.bad_total == 0
