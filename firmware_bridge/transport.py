@@ -24,6 +24,7 @@ caller's thread: before a match, not during one.
 
 from __future__ import annotations
 
+import collections
 import enum
 import queue
 import threading
@@ -234,9 +235,10 @@ class SerialTransport:
 
         With the writer thread (the default) the caller never waits for the port: the
         packet is handed to the thread, and True means it is on its way (written in
-        order after the one the thread is writing, if any). Of two packets handed over
-        while the thread is still writing a third, the older is dropped (newest wins,
-        counted in ``stats.dropped`` and ``writer_replaced``). False means this packet
+        order after those the thread holds). The thread holds at most
+        ``WRITER_QUEUE`` packets (three frames); a packet beyond that pushes out the
+        oldest waiting one (newest wins, counted in ``stats.dropped`` and
+        ``writer_replaced``): a port that slow is stalled anyway. False means this packet
         will not go out: the link is down, or an earlier write is found to have failed
         (taken now: the link goes SLOW or DOWN as with an inline write, and the frame
         loop's watchdog sees the failure at once). After a failed write the thread
@@ -369,14 +371,17 @@ def _port_write(port: Any, data: bytes) -> tuple[str, str]:
     return "ok", ""
 
 
+WRITER_QUEUE = 3  # packets the writer thread holds besides the one it writes
+
+
 class _PortWriter:
     """The writer thread of a SerialTransport: writes packets in order, one at a time;
-    ``submit`` never waits (a packet still waiting when a newer one comes is replaced)
-    and the transport accounts for each finished write through ``take_result``."""
+    ``submit`` never waits (beyond WRITER_QUEUE waiting packets the oldest is dropped)
+    and the transport accounts for each finished write through ``take_results``."""
 
     def __init__(self, url: str) -> None:
         self._cv = threading.Condition()
-        self._pending: tuple[Any, bytes] | None = None
+        self._pending: collections.deque[tuple[Any, bytes]] = collections.deque()
         self._results: list[tuple[Any, int, str, str]] = []
         self._writing = False
         self._stopping = False
@@ -386,7 +391,7 @@ class _PortWriter:
 
     @property
     def busy(self) -> bool:
-        return self._writing or self._pending is not None
+        return self._writing or bool(self._pending)
 
     @property
     def failed(self) -> bool:
@@ -395,13 +400,15 @@ class _PortWriter:
             return any(outcome != "ok" for _, _, outcome, _ in self._results)
 
     def submit(self, port: Any, data: bytes) -> str:
-        """Queue ``data``: "queued", "replaced" (a packet still waiting was dropped for
-        it) or "refused" (a failed write is waiting to be taken)."""
+        """Queue ``data``: "queued", "replaced" (the oldest waiting packet was dropped
+        for it) or "refused" (a failed write is waiting to be taken)."""
         with self._cv:
             if any(outcome != "ok" for _, _, outcome, _ in self._results):
                 return "refused"
-            replaced = self._pending is not None
-            self._pending = (port, data)
+            replaced = len(self._pending) >= WRITER_QUEUE
+            if replaced:
+                self._pending.popleft()
+            self._pending.append((port, data))
             self._cv.notify_all()
         return "replaced" if replaced else "queued"
 
@@ -423,16 +430,15 @@ class _PortWriter:
     def _run(self) -> None:
         while True:
             with self._cv:
-                self._cv.wait_for(lambda: self._pending is not None or self._stopping)
-                if self._pending is None:
+                self._cv.wait_for(lambda: bool(self._pending) or self._stopping)
+                if not self._pending:
                     return
-                port, data = self._pending
-                self._pending = None
+                port, data = self._pending.popleft()
                 self._writing = True
             outcome, message = _port_write(port, data)
             with self._cv:
                 self._results.append((port, len(data), outcome, message))
                 if outcome != "ok":
-                    self._pending = None  # written after a failure it would overtake a stop
+                    self._pending.clear()  # written after a failure they would overtake a stop
                 self._writing = False
                 self._cv.notify_all()
