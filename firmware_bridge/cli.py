@@ -24,7 +24,8 @@ def register(commands: Any, bench: Any) -> None:
                       help="pyserial URL of the radio: /dev/ttyUSB0, socket://HOST:PORT, loop://")
     play.add_argument("--baud", type=int, default=115200, help="serial baud rate")
     play.add_argument("--write-timeout-ms", type=float, default=20.0,
-                      help="radio write timeout; longer counts as a slow link")
+                      help="how long the radio writer thread waits for the port to take a "
+                           "packet; longer counts as a slow link (the frame loop never waits)")
     play.add_argument("--side", choices=("left", "right"), default="left",
                       help="the goal we defend in the camera's frame (left = -x)")
     play.add_argument("--log", required=True, type=Path, help="match log to create (.mlog)")
