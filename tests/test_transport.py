@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 import pytest
 import serial
+from waits import wait_readable
 
 from firmware_bridge import radio
 from firmware_bridge.transport import LinkState, SerialTransport, run_now
@@ -257,5 +258,36 @@ def test_spy_url_dumps_traffic(tmp_path: Path) -> None:
         text = dump.read_text()
         assert "TX" in text and "00 03 01 01" in text
     finally:
+        os.close(master)
+        os.close(slave)
+
+
+def test_tty_vanishes_and_comes_back(tmp_path: Path) -> None:
+    """Tried: a USB radio unplugged and plugged back in, on real ttys. The port name is a
+    symlink (as udev's /dev/serial/by-id/... names are) to a pty; unplugging closes the
+    pty and removes the link, plugging in makes a new pty (another /dev/pts number) and
+    points the link at it. The transport goes DOWN without raising, reopens by itself on
+    its helper thread, and the bytes written after that arrive on the new pty."""
+    link_name = tmp_path / "ttyRADIO"
+    master, slave, name = _pty()
+    link_name.symlink_to(name)
+    link = SerialTransport(str(link_name), backoff_initial=0.01, backoff_max=0.02)
+    try:
+        assert link.write(b"\x00before\x00") and link.flush()
+        assert os.read(master, 64) == b"\x00before\x00"
+        os.close(master)  # unplugged: the device is gone, and so is its name
+        os.close(slave)
+        link_name.unlink()
+        assert wait_until(lambda: (link.write(b"\x00x\x00") or True)
+                          and link.state is LinkState.DOWN)
+        assert "write" in link.stats.last_error or "open" in link.stats.last_error
+        master, slave, name = _pty()  # plugged back in
+        link_name.symlink_to(name)
+        assert wait_until(lambda: link.poll() is LinkState.UP)
+        assert link.stats.reopens == 1 and link.stats.dropped >= 1
+        assert link.write(b"\x00after\x00") and link.flush()
+        assert wait_readable(master) and os.read(master, 64) == b"\x00after\x00"
+    finally:
+        link.close()
         os.close(master)
         os.close(slave)
