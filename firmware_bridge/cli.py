@@ -55,6 +55,10 @@ def register(commands: Any, bench: Any) -> None:
     bridge.add_argument("--frames", type=int, default=2000)
     bridge.add_argument("--interval-ms", type=float, default=5.0,
                         help="time between vision packets")
+    bridge.add_argument("--soak", type=float, default=None, metavar="SECONDS",
+                        help="instead: play SECONDS of a real-time sim-in-the-loop match with "
+                             "every fault injected on a schedule (firmware_bridge/soak.py)")
+    bridge.add_argument("--seed", type=int, default=0, help="the soak's match seed")
     bridge.set_defaults(func=_bench)
 
 
@@ -162,6 +166,16 @@ def _replay(args: argparse.Namespace) -> int:
 
 def _bench(args: argparse.Namespace) -> int:
     from firmware_bridge.bench import run_bridge_bench
+
+    if args.soak is not None:
+        from firmware_bridge.soak import run_soak
+
+        try:
+            soak = run_soak(args.soak, seed=args.seed)
+        except ValueError as err:
+            return _fail(str(err))
+        print(json.dumps(soak, indent=None if args.json else 1))
+        return 0
 
     if args.frames < 10 or not args.interval_ms > 0:
         return _fail("--frames must be >= 10 and --interval-ms positive")

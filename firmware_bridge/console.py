@@ -93,6 +93,7 @@ class Console:
         out: IO[str] | None = None,
         clock: Callable[[], float] = time.monotonic,
         draw_thread: bool = True,
+        refresh_s: float | None = None,
     ) -> None:
         if display not in DISPLAY_MODES:
             raise ValueError(f"display must be one of {DISPLAY_MODES}, got {display!r}")
@@ -118,6 +119,7 @@ class Console:
         self._live: Any = None
         self._next_show = -math.inf
         self._draw_thread = draw_thread
+        self._refresh_s = refresh_s  # None: the display mode's own (0.25 s live, 5 s plain)
         self._cv = threading.Condition()
         self._pending: LoopStatus | None = None
         self._drawing = False
@@ -177,7 +179,8 @@ class Console:
         now = self._clock()
         if now < self._next_show:
             return
-        self._next_show = now + (LIVE_REFRESH_S if self.display == "live" else PLAIN_REFRESH_S)
+        default = LIVE_REFRESH_S if self.display == "live" else PLAIN_REFRESH_S
+        self._next_show = now + (self._refresh_s if self._refresh_s is not None else default)
         snapshot = status()
         if not self._draw_thread:
             self._draw_safely(snapshot)

@@ -46,6 +46,7 @@ SIDES = ("left", "right")
 STATS_WINDOW = 3600  # frames kept for p50/p99: one minute at 60 Hz
 RATE_WINDOW = 60  # frames over which the frame rate is measured
 MAX_WAIT_S = 0.05  # the loop wakes at least this often (console keys, stop flag)
+FRAME_BUDGET_S = 1.0 / 60.0  # a frame answered later than this after arrival is late
 
 
 # --- what the loop talks to ----------------------------------------------------
@@ -153,17 +154,29 @@ def engine_packet(engine: EngineLike, packet: VisionPacket, state: MatchState,
 
 
 class FrameTimes:
-    """Recent frame times (arrival to bytes written) and arrival times, for the display."""
+    """Recent frame times (arrival to bytes written) and arrival times, for the display;
+    frames over ``late_s`` (one 60 Hz frame) are counted, with their arrival times;
+    ``keep_history`` keeps every frame time (the soak run's percentiles)."""
 
-    def __init__(self, window: int = STATS_WINDOW) -> None:
+    def __init__(self, window: int = STATS_WINDOW, late_s: float = FRAME_BUDGET_S,
+                 keep_history: bool = False) -> None:
         self._durations: deque[float] = deque(maxlen=window)
         self._arrivals: deque[float] = deque(maxlen=RATE_WINDOW)
         self.count = 0
+        self.late_s = late_s
+        self.late = 0
+        self.late_arrivals: deque[float] = deque(maxlen=100_000)
+        self.history: list[float] | None = [] if keep_history else None
 
     def add(self, arrived: float, duration: float) -> None:
         self._durations.append(duration)
         self._arrivals.append(arrived)
         self.count += 1
+        if duration > self.late_s:
+            self.late += 1
+            self.late_arrivals.append(arrived)
+        if self.history is not None:
+            self.history.append(duration)
 
     def percentile_ms(self, q: float) -> float:
         if not self._durations:

@@ -319,15 +319,35 @@ def accepted_table_bytes(shape: TableShape) -> bytes:
     return data + struct.pack("<I", zlib.crc32(data))
 
 
+BIG_POOL = {2: 8, 3: 4}  # m -> how many distinct big tables (q values and m >= 2)
+
+
+def _big_shape(m: int, seed: int) -> TableShape:
+    """One of the few big tables (m >= 2 with q values: 0.6 MB / 3.8 MB, whose golden
+    load alone takes 0.3 s / 2 s): every knob follows from the seed, so each is built
+    and loaded once per session and then drawn again at no cost."""
+    import random
+
+    r = random.Random(1000 * m + seed)
+    return TableShape(
+        teammates=m, has_q=True, q_scale=r.choice([5 * Q, 8192 * Q, INT32_MAX]),
+        per_class=r.choice([0, 1, 5, 64]), fill=r.choice(["empty", "full", "random"]),
+        memberships=r.choice(["default", "random", "extreme"]),
+        params=r.choice(["default", "random", "ends"]),
+        skills=r.choice(["default", "random", "ends"]),
+        consequents=r.choice(["default", "random", "one"]), seed=seed)
+
+
 @st.composite
 def table_shapes(draw: st.DrawFn, teammates: st.SearchStrategy[int] | None = None) -> TableShape:
     """Any accepted table: m = 0..3, q values absent or up to +-5, the export scale or all
     of int32, PNN classes empty to full (maximum 0..64), random / extreme memberships,
-    parameters and skill slots anywhere in their ranges. Tables with 3 joint teammates and
-    q values (3.8 MB; the golden loader's CRC alone takes 0.5 s) come from 4 seeds, each
-    loaded once per session."""
+    parameters and skill slots anywhere in their ranges. The big tables (m >= 2 with q
+    values) come from a fixed pool (_big_shape), each loaded once per session."""
     m = draw(teammates if teammates is not None else st.sampled_from([0, 1, 1, 2, 2, 3]))
     has_q = draw(st.booleans())
+    if has_q and m in BIG_POOL:
+        return _big_shape(m, draw(st.integers(0, BIG_POOL[m] - 1)))
     return TableShape(
         teammates=m, has_q=has_q,
         q_scale=draw(st.sampled_from([5 * Q, 8192 * Q, INT32_MAX])),
@@ -337,7 +357,7 @@ def table_shapes(draw: st.DrawFn, teammates: st.SearchStrategy[int] | None = Non
         params=draw(st.sampled_from(["default", "random", "ends"])),
         skills=draw(st.sampled_from(["default", "random", "ends"])),
         consequents=draw(st.sampled_from(["default", "random", "one"])),
-        seed=draw(st.integers(0, 3) if m == 3 and has_q else st.integers(0, 2**32 - 1)),
+        seed=draw(st.integers(0, 2**32 - 1)),
     )  # fmt: skip
 
 
@@ -345,10 +365,10 @@ _ACCEPTED: dict[TableShape, CTables] = {}
 
 
 def accepted_ctables(shape: TableShape) -> CTables:
-    """CTables of an accepted table; the big ones (3 teammates with q) stay cached."""
+    """CTables of an accepted table; the big ones (the _big_shape pool) stay cached."""
     if shape in _ACCEPTED:
         return _ACCEPTED[shape]
     ct = CTables(accepted_table_bytes(shape))
-    if shape.teammates == 3 and shape.has_q:
+    if shape.teammates in BIG_POOL and shape.has_q:
         _ACCEPTED[shape] = ct
     return ct

@@ -402,10 +402,9 @@ def test_wrapper_matches_golden_engine() -> None:
 @given(st.integers(0, 3), sequences(max_len=4))
 def test_step_sequences_three_joint_teammates_c_equal_golden(seed: int, seq: list[Frame]) -> None:
     """Full tables with 3 joint teammates, q values at the export scale and full PNN
-    classes (the random-table test above draws these too, at its 1-in-12 share)."""
-    shape = TableShape(3, True, 8192 * Q, 64, "full", "random", "random", "random", "random",
-                       seed)
-    ct = accepted_ctables(shape)
+    classes (4 tables, loaded once; the random-table test draws its own pool of them)."""
+    ct = accepted_ctables(TableShape(3, True, 8192 * Q, 64, "full", "random", "random",
+                                     "random", "random", seed))
     assert _run_c(ct, seq) == _run_golden(ct, seq)
 
 

@@ -255,3 +255,20 @@ def test_ten_times_the_vision_rate() -> None:
     stats = source.stats
     assert loop.counters.frames == 60 and stats.decoded == 60
     assert stats.received == 600 and stats.stale == 540 and stats.bad_total == 0
+
+
+def test_soak_schedule_and_refusal(capsys: Any) -> None:
+    """The soak's schedule puts every fault in its own window inside the run, and the
+    CLI refuses a soak too short to hold them (the soak itself is a benchmark: a real-time
+    match, recorded in benchmarks/bridge.md, not run here)."""
+    from firmware_bridge.soak import FAULTS, schedule
+    from mirosot.cli import main
+
+    for seconds in (10.0, 600.0):
+        faults = schedule(seconds)
+        assert [f.kind for f in faults] == list(FAULTS)
+        ends = [(f.start_s, f.start_s + f.length_s) for f in faults]
+        assert all(0 < a < b <= seconds for a, b in ends)
+        assert all(b1 <= a2 for (_, b1), (a2, _) in zip(ends, ends[1:], strict=False))
+    assert main(["bench", "bridge", "--soak", "5", "--json"]) == 2
+    assert "at least 10 s" in capsys.readouterr().err
