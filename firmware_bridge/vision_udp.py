@@ -135,15 +135,8 @@ def pack_vision(
 
 def unpack_vision(data: bytes) -> VisionPacket:
     """Check and decode one datagram; VisionPacketError names the first failed check."""
-    if len(data) != PACKET_SIZE:
-        raise VisionPacketError("size", f"vision packet is {len(data)} bytes, expected 148")
-    magic, version, mask, frame, capture_time, *values = _STRUCT.unpack(data)
-    if magic != MAGIC:
-        raise VisionPacketError("magic", f"bad magic {magic!r}, expected {MAGIC!r}")
-    if version != VERSION:
-        raise VisionPacketError("version", f"vision format version {version}, expected {VERSION}")
-    if mask >> SEEN_BITS:
-        raise VisionPacketError("reserved", f"reserved seen-mask bits set: {mask:#06x}")
+    peek_frame(data)  # size, magic, version, reserved bits
+    _, _, mask, frame, capture_time, *values = _STRUCT.unpack(data)
     if not (math.isfinite(capture_time) and capture_time >= 0.0):
         raise VisionPacketError("range", f"capture time {capture_time!r} must be finite, >= 0")
     ball = np.zeros(3)
