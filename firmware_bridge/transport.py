@@ -124,7 +124,7 @@ class SerialTransport:
         self._opening = False  # an open attempt is running on the helper thread
         self._handover: tuple[Any, str] | None = None  # (port or None, error) from it
         self._closed = False
-        self._writer = _PortWriter(url) if write_thread else None
+        self._writer: _PortWriter | None = None
         self.stats = LinkStats()
         self._port: Any = None
         self._delay = backoff_initial
@@ -134,6 +134,8 @@ class SerialTransport:
         self.state = LinkState.DOWN
         # Validate the URL now (ValueError for an unknown scheme), without opening.
         opener(url, do_not_open=True)
+        if write_thread:  # after the URL check: a refused URL leaves no thread behind
+            self._writer = _PortWriter(url)
         port, error = self._open_port()
         self._install(port, error)
 
