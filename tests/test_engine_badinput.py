@@ -169,13 +169,14 @@ def test_c_quantiser_equals_the_documented_numpy_rule(ball, ours, theirs, state,
     assert words.tolist() == ref.astype(np.uint32).view(np.int32).tolist()
 
 
-@settings(max_examples=200)
+@settings(max_examples=100)
 @given(table_shapes(), st.lists(frames(), min_size=1, max_size=4))
 def test_any_accepted_table_keeps_commands_within_limits(shape: TableShape, fs: list) -> None:
     """Any table the loader accepts (engine_strategies.table_shapes: every parameter and
     skill slot anywhere in its range, q values up to all of int32, m = 0..3, PNN classes
     empty to full) with raw int32 frames: C == golden and every command within the
-    table's wheel limit."""
+    table's wheel limit. (100 examples: the 200-example claim over the same tables is
+    test_engine_step.test_step_sequences_c_equal_golden; these frames are rawer.)"""
     t = accepted_ctables(shape)
     lib.mirosot_engine_reset(t.e)
     ge.mirosot_engine_reset(t.g)
