@@ -61,8 +61,9 @@ class Fault:
 
 
 def schedule(seconds: float) -> list[Fault]:
-    """Each fault once, spread over the run (match seconds 10 %, 22 %, ... of it); the
-    vision and radio gaps are the simulator's own (a gap pauses its clock)."""
+    """Each fault once, spread over the run (at 10 %, 23 %, ... of it, in seconds of
+    frames published: the simulator's own clock restarts at half time); the vision
+    and radio gaps are the simulator's (``SimLink`` options, ``sim_gap_start``)."""
     lengths = {"vision_gap": 0.4, "vision_flood": 5.0, "radio_gap": 0.5,
                "radio_blocked": 1.0, "console_stuck": 5.0, "disk_stall": 3.0}
     out = []
@@ -70,6 +71,14 @@ def schedule(seconds: float) -> list[Fault]:
         start = seconds * (0.1 + 0.13 * i)
         out.append(Fault(kind, start, min(lengths[kind], seconds * 0.05)))
     return out
+
+
+def sim_gap_start(fault: Fault) -> float:
+    """SimLink starts its gaps on the match clock, which restarts at half time: a gap
+    scheduled later than the first half's last 10 s is played there instead."""
+    from sim.config import SimConfig
+
+    return min(fault.start_s, SimConfig().half_seconds - 10.0)
 
 
 class _Windows:
@@ -96,14 +105,17 @@ class _Windows:
 
 
 class _SoakLink(SimLink):
-    """SimLink that floods vision in its window, stamps its own gaps' wall windows and
-    publishes its match time (``clock``, shared with the match computer's process)."""
+    """SimLink that floods vision in its window (on the seconds of frames published),
+    stamps the wall windows of its faults and publishes that clock (``clock``, shared
+    with the match computer's process). Its vision and radio gaps are SimLink's own,
+    on the match clock of the first half (``sim_gap_start``)."""
 
-    def __init__(self, options: SimLinkOptions, windows: _Windows, flood: Fault,
+    def __init__(self, options: SimLinkOptions, windows: _Windows, faults: dict[str, Fault],
                  clock: Any) -> None:
         super().__init__(options)
         self.windows = windows
-        self.flood = flood
+        self.faults = faults
+        self.flood = faults["vision_flood"]
         self.clock = clock
         self._previous: bytes | None = None
         self._real_send = self.vision.send
@@ -112,7 +124,7 @@ class _SoakLink(SimLink):
         self.frames_published = 0
 
     def _send(self, datagram: bytes) -> None:
-        t = float(self.world.time_s[0])
+        t = self.frames_published / self.config.fps
         self.clock.value = t
         flooding = self.flood.start_s <= t < self.flood.start_s + self.flood.length_s
         if flooding and not self.windows.active("vision_flood"):
@@ -191,11 +203,11 @@ def _percentiles_ms(values: list[float]) -> dict[str, float]:
             "p99": round(float(np.percentile(ms, 99)), 3), "max": round(float(ms.max()), 3)}
 
 
-def _simulate(options: SimLinkOptions, flood: Fault, clock: Any, ready: Any,
+def _simulate(options: SimLinkOptions, faults: dict[str, Fault], clock: Any, ready: Any,
               pipe: Any) -> None:
     """The child process: the simulator's side of the soak; its figures back by pipe."""
     windows = _Windows()
-    link = _SoakLink(options, windows, flood, clock)
+    link = _SoakLink(options, windows, faults, clock)
     ready.send(link.radio_url)
     try:
         result = link.run()
@@ -224,14 +236,14 @@ def run_soak(seconds: float = 600.0, seed: int = 0, log_dir: str | None = None,
         seconds=seconds, seed=seed, opponent=opponent, lockstep=False,
         vision_address=vision.address, referee_address=referee.address, radio_port=0,
         connect_timeout_s=10.0,
-        vision_gap=(faults["vision_gap"].start_s, faults["vision_gap"].length_s),
-        radio_gap=(faults["radio_gap"].start_s, faults["radio_gap"].length_s))
+        vision_gap=(sim_gap_start(faults["vision_gap"]), faults["vision_gap"].length_s),
+        radio_gap=(sim_gap_start(faults["radio_gap"]), faults["radio_gap"].length_s))
     ctx = multiprocessing.get_context("fork")
     match_clock = ctx.Value("d", 0.0, lock=False)
     ready_rx, ready_tx = ctx.Pipe(duplex=False)
     result_rx, result_tx = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_simulate, args=(options, faults["vision_flood"], match_clock,
-                                                 ready_tx, result_tx), daemon=True)
+    child = ctx.Process(target=_simulate, args=(options, faults, match_clock, ready_tx,
+                                                 result_tx), daemon=True)
     child.start()
     ready_tx.close()
     result_tx.close()
