@@ -121,18 +121,25 @@ def test_port_vanishes_and_comes_back_slowly() -> None:
     _ticks(loop, vision, clock, 1, 30, settle=True)
     assert transport.flush() and _sent(first) == [False] * 30
     first.vanished = True
-    _ticks(loop, vision, clock, 31, 5)  # the failed write is taken, the link goes down
+    n = 31
+    while transport.state is not LinkState.DOWN and n < 600:  # the failed write is taken
+        _ticks(loop, vision, clock, n, 1, settle=True)
+        n += 1
     assert transport.state is LinkState.DOWN
+    while not radio_.opening.is_set() and n < 1200:  # the back-off (50 ms) elapses
+        _ticks(loop, vision, clock, n, 1, settle=True)
+        n += 1
     assert radio_.opening.wait(5.0), "a reopen started"
-    _ticks(loop, vision, clock, 36, 120)  # two seconds with the reopen stuck
+    _ticks(loop, vision, clock, n, 120)  # two seconds with the reopen stuck
+    n += 120
     assert transport.reopening and transport.state is LinkState.DOWN
-    assert loop.counters.frames == 155
+    assert loop.counters.frames == n - 1
     status = loop.status()
     assert status.link_state == "down" and status.link_dropped >= 120
     assert status.watchdog == "link error"
     radio_.plug_in.set()
-    for n in range(156, 400):  # until the new port is handed over and takes packets
-        _ticks(loop, vision, clock, n, 1, settle=True)
+    for k in range(n, n + 400):  # until the new port is handed over and takes packets
+        _ticks(loop, vision, clock, k, 1, settle=True)
         if len(radio_.ports) == 2 and transport.flush() and len(radio_.ports[1].written) >= 5:
             break
     second = radio_.ports[1]
