@@ -152,18 +152,16 @@ class _SoakLink(SimLink):
 
 
 class _BlockablePort:
-    """A pyserial port whose writes, while ``blocked``, wait out the write timeout and
-    fail as a full buffer does (SerialTimeoutException)."""
+    """A pyserial port whose writes, while ``blocked``, wait as a full buffer does
+    (the transport's writer thread writes without a pyserial timeout)."""
 
-    def __init__(self, port: Any, write_timeout: float, blocked: threading.Event) -> None:
+    def __init__(self, port: Any, blocked: threading.Event) -> None:
         self._port = port
-        self._write_timeout = write_timeout
         self._blocked = blocked
 
     def write(self, data: bytes) -> Any:
-        if self._blocked.is_set():
-            time.sleep(self._write_timeout)
-            raise serial.SerialTimeoutException("Write timeout")
+        while self._blocked.is_set():
+            time.sleep(0.002)
         return self._port.write(data)
 
     def __getattr__(self, name: str) -> Any:
@@ -257,7 +255,7 @@ def run_soak(seconds: float = 600.0, seed: int = 0, log_dir: str | None = None,
         port = serial.serial_for_url(url, **kwargs)
         if kwargs.get("do_not_open"):
             return port
-        return _BlockablePort(port, kwargs.get("write_timeout", 0.02), blocked)
+        return _BlockablePort(port, blocked)
 
     transport = SerialTransport(radio_url, opener=opener)
     log = MatchLogWriter(log_path, hashlib.sha256(tables).digest(), engine_version(),

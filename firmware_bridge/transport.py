@@ -125,6 +125,7 @@ class SerialTransport:
         self._handover: tuple[Any, str] | None = None  # (port or None, error) from it
         self._closed = False
         self._writer: _PortWriter | None = None
+        self._busy_since: float | None = None  # transport clock: the writer took a packet
         self.stats = LinkStats()
         self._port: Any = None
         self._delay = backoff_initial
@@ -148,7 +149,10 @@ class SerialTransport:
                 self.url,
                 baudrate=self.baudrate,
                 timeout=0,  # reads never block the frame loop
-                write_timeout=self.write_timeout,
+                # the writer thread may block; its timeout is kept on the transport's clock
+                # (pyserial's own can fire after a complete write when the thread was
+                # descheduled, a false "slow link" on a loaded machine)
+                write_timeout=None if self._writer is not None else self.write_timeout,
             )
         except (serial.SerialException, OSError) as err:
             return None, f"open {self.url}: {err}"
@@ -246,7 +250,10 @@ class SerialTransport:
         loop's watchdog sees the failure at once). After a failed write the thread
         drops what was waiting and takes nothing until the failure is taken, so the
         first packet after a fault is the one the watchdog chose then (a stop).
-        Without the thread
+        A port that holds one packet for longer than ``write_timeout`` on the
+        transport's clock is a write timeout (SLOW; ``timeouts_before_down`` of them
+        close and reopen it, which also ends the blocked write): the packet and those
+        waiting are dropped. Without the thread
         (``write_thread=False``) the write runs here and waits up to write_timeout.
         """
         ok = self._write_threaded(data) if self._writer is not None else self._write_inline(data)
@@ -266,6 +273,15 @@ class SerialTransport:
             return False
         if taken is False:
             return False  # the earlier packet did not go out: report it, drop this one
+        now = self._clock()
+        if not self._writer.busy:
+            self._busy_since = now
+        elif self._busy_since is not None and now - self._busy_since > self.write_timeout:
+            # the port has held a packet longer than a write may take: a write timeout
+            self._busy_since = now  # the next one counts from here
+            self._writer.discard_waiting()
+            self._account(0, "timeout", "")
+            return False
         outcome = self._writer.submit(self._port, data)
         if outcome == "refused":  # a write failed just now: take it, drop this one
             self._take_write_result()
@@ -413,6 +429,11 @@ class _PortWriter:
             self._pending.append((port, data))
             self._cv.notify_all()
         return "replaced" if replaced else "queued"
+
+    def discard_waiting(self) -> None:
+        """Drop the packets not started (the port is stalled: a stop must come first)."""
+        with self._cv:
+            self._pending.clear()
 
     def take_results(self) -> list[tuple[Any, int, str, str]]:
         """(port, size, outcome, message) of each write finished since the last call."""

@@ -34,23 +34,23 @@ FRAME_S = 1 / 60
 class FakePort:
     """A pyserial-like port: records which thread called it; faults on demand."""
 
-    def __init__(self, write_timeout: float) -> None:
-        self.write_timeout = write_timeout
+    def __init__(self, write_timeout: float | None) -> None:
+        self.write_timeout = write_timeout  # None: a blocking write (the writer thread's)
         self.written: list[bytes] = []
         self.vanished = False
-        self.stalled = threading.Event()  # set: write blocks like a full buffer, then times out
-        self.timed_out = threading.Event()
+        self.drained = threading.Event()  # cleared: write blocks like a full buffer
+        self.drained.set()
+        self.blocking = threading.Event()  # a write is blocked in the full buffer
         self.threads: set[str] = set()
 
     def write(self, data: bytes) -> int:
         self.threads.add(threading.current_thread().name)
         if self.vanished:
             raise serial.SerialException("device reports readiness to read but returned no data")
-        if self.stalled.is_set():
-            # pyserial: wait up to write_timeout for room, then SerialTimeoutException
-            threading.Event().wait(self.write_timeout)
-            self.timed_out.set()
-            raise serial.SerialTimeoutException("Write timeout")
+        if not self.drained.is_set():
+            self.blocking.set()
+            if not self.drained.wait(30):
+                raise serial.SerialTimeoutException("Write timeout")
         self.written.append(bytes(data))
         return len(data)
 
@@ -153,39 +153,38 @@ def test_port_vanishes_and_comes_back_slowly() -> None:
 
 
 def test_port_that_stops_taking_bytes() -> None:
-    """Tried: the radio stops taking bytes for a second (a full buffer: each write waits
-    its timeout, then fails). Every frame is still answered at once; the stalled writes
-    happen on the writer thread; the timeouts make the link SLOW and the watchdog send
-    stops; when the port drains, a stop goes out first and engine packets follow."""
+    """Tried: the radio stops taking bytes for a second (a full buffer: the write blocks
+    on the writer thread). Every frame is still answered at once; after a frame period
+    with the packet still held the transport counts a write timeout on its clock, the
+    link is SLOW and the watchdog sends stops (dropped while the port is full); when the
+    port drains, the packet it held goes out, then a stop, then engine packets."""
     clock, radio_ = Clock(), Radio()
     transport = SerialTransport("socket://radio:1", opener=radio_, clock=clock,
                                 write_timeout=0.02, timeouts_before_down=1000)
     vision = FakeVision()
     loop = FrameLoop(Engine(), transport, vision, game_state=RefereeCommand.PLAY, clock=clock)
     port = radio_.ports[0]
+    assert port.write_timeout is None, "the writer thread writes without pyserial's timeout"
     _ticks(loop, vision, clock, 1, 10, settle=True)
     assert transport.flush()
-    port.stalled.set()
+    port.drained.clear()
     _ticks(loop, vision, clock, 11, 1)
-    assert port.timed_out.wait(5.0)
-    n = 12
-    while loop.counters.stops.get("link error", 0) == 0 and n < 600:  # bounded: frames
-        _ticks(loop, vision, clock, n, 1)
-        n += 1
+    assert port.blocking.wait(5.0)
+    _ticks(loop, vision, clock, 12, 60)  # a second more of stalled radio
     assert loop.counters.stops.get("link error", 0) >= 1, "the watchdog saw the stall"
-    _ticks(loop, vision, clock, n, 60)  # a second more of stalled radio
-    n += 60
     status = loop.status()
     assert status.link_state == "slow" and status.link_dropped >= 1
-    assert transport.stats.write_timeouts >= 1 and loop.counters.frames == n - 1
+    assert transport.stats.write_timeouts >= 1 and loop.counters.frames == 71
     before = len(port.written)
-    port.stalled.clear()
-    for k in range(n, n + 600):
+    port.drained.set()
+    for k in range(72, 672):
         _ticks(loop, vision, clock, k, 1, settle=True)
-        if transport.flush() and len(port.written) >= before + 3:
+        if transport.flush() and len(port.written) >= before + 4:
             break
     after = _sent(port)[before:]
-    assert after[0] and not any(after[1:]), "a stop first, then engine packets"
+    first_stop = after.index(True)
+    assert first_stop <= 1, "at most the packet the full port held, then a stop"
+    assert not any(after[first_stop + 1:]), "then engine packets"
     assert transport.state is LinkState.UP
     assert MAIN not in port.threads, "no write on the frame thread"
     transport.close()
@@ -229,7 +228,7 @@ def test_a_stalled_disk_does_not_hold_up_frames(tmp_path: Any) -> None:
     vision = FakeVision()
     loop = FrameLoop(Engine(), transport, vision, log=log, game_state=RefereeCommand.PLAY,
                      clock=clock)
-    _ticks(loop, vision, clock, 1, 300)
+    _ticks(loop, vision, clock, 1, 300, settle=True)  # the radio keeps up, the disk does not
     assert loop.counters.frames == 300 and loop.log_error == ""
     stalling.release.set()
     transport.close()
