@@ -36,7 +36,7 @@ from typing import Any
 import serial
 
 DEFAULT_BAUDRATE = 115200
-DEFAULT_WRITE_TIMEOUT = 0.02  # s: how long the writer thread waits for the port
+DEFAULT_WRITE_TIMEOUT = 0.02  # s: how long the port may hold one packet (transport clock)
 DEFAULT_BACKOFF_INITIAL = 0.05  # s
 DEFAULT_BACKOFF_MAX = 2.0  # s
 DEFAULT_TIMEOUTS_BEFORE_DOWN = 3
