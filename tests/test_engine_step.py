@@ -13,11 +13,14 @@ from engine_strategies import (
     INT32,
     CTables,
     Q,
+    TableShape,
+    accepted_ctables,
     balls,
     c_ball,
     c_frame,
     frames,
     sequences,
+    table_shapes,
 )
 from engine_strategies import c_tables as tables
 from hypothesis import HealthCheck, assume, given, settings
@@ -90,11 +93,13 @@ S_VALUE = st.one_of(st.integers(0, Q), st.sampled_from([0, Q // 2, Q]), INT32)
 POSTERIOR = st.lists(st.integers(0, Q), min_size=6, max_size=6)
 
 
-@pytest.mark.parametrize("kind", TABLE_KINDS)
-@settings(max_examples=60)
-@given(st.lists(S_VALUE, min_size=6, max_size=6), st.lists(POSTERIOR, min_size=3, max_size=3))
-def test_policy_c_equals_golden(kind: str, s: list[int], post: list[list[int]]) -> None:
-    ct = tables(kind)
+@settings(max_examples=200)
+@given(table_shapes(), st.lists(S_VALUE, min_size=6, max_size=6),
+       st.lists(POSTERIOR, min_size=3, max_size=3))
+def test_policy_c_equals_golden(shape: TableShape, s: list[int], post: list[list[int]]) -> None:
+    """Eq 12-16 and 26 / q-max over any accepted table: q values up to all of int32 (the
+    saturating sums), memberships anywhere, m = 0..3, either selection mode."""
+    ct = accepted_ctables(shape)
     flat = [v for row in post for v in row]
     scratch = ffi.new("mirosot_policy_scratch_t *")
     got = lib.mirosot_policy_decide(ct.t, s, flat, scratch)
@@ -102,10 +107,12 @@ def test_policy_c_equals_golden(kind: str, s: list[int], post: list[list[int]]) 
     assert 1 <= got <= 6
 
 
-@settings(max_examples=8)
-@given(st.lists(S_VALUE, min_size=6, max_size=6), st.lists(POSTERIOR, min_size=3, max_size=3))
-def test_policy_three_joint_teammates_c_equals_golden(s: list[int], post: list[list[int]]) -> None:
-    ct = tables("full3")
+@settings(max_examples=30)
+@given(table_shapes(teammates=st.just(3)), st.lists(S_VALUE, min_size=6, max_size=6),
+       st.lists(POSTERIOR, min_size=3, max_size=3))
+def test_policy_three_joint_teammates_c_equals_golden(shape: TableShape, s: list[int],
+                                                      post: list[list[int]]) -> None:
+    ct = accepted_ctables(shape)
     flat = [v for row in post for v in row]
     w = ffi.new("q16_t[216]")
     assert lib.mirosot_policy_weights(flat, 3, w) == 216
@@ -325,11 +332,14 @@ def _run_golden(ct: CTables, seq: list[Frame]) -> list[tuple]:
     return out
 
 
-@pytest.mark.parametrize("kind", ["compact", "full1", "qmax1"])
-@settings(max_examples=25)
-@given(sequences())
-def test_step_sequences_c_equal_golden(kind: str, seq: list[Frame]) -> None:
-    ct = tables(kind)
+@settings(max_examples=200)
+@given(table_shapes(), sequences(max_len=4))
+def test_step_sequences_c_equal_golden(shape: TableShape, seq: list[Frame]) -> None:
+    """The whole-team step, C == golden bit for bit, over any table the loader accepts
+    (engine_strategies.table_shapes: m = 0..3, q values up to all of int32, PNN classes
+    empty to full, memberships, parameters and skill slots anywhere in their ranges);
+    every wheel within the table's limit, every action 0..6, the keeper's always 0."""
+    ct = accepted_ctables(shape)
     c_out, g_out = _run_c(ct, seq), _run_golden(ct, seq)
     assert c_out == g_out
     for wheels, actions, _ in c_out:
@@ -388,11 +398,13 @@ def test_wrapper_matches_golden_engine() -> None:
     assert (e.last_actions == 0).all() and (g.last_actions == 0).all()
 
 
-@settings(max_examples=5)
-@given(sequences(max_len=4))
-def test_step_sequences_three_joint_teammates_c_equal_golden(seq: list[Frame]) -> None:
-    """Full tables with 3 joint teammates and a PNN (the golden model is slow here)."""
-    ct = tables("full3")
+@settings(max_examples=8)
+@given(st.integers(0, 3), sequences(max_len=4))
+def test_step_sequences_three_joint_teammates_c_equal_golden(seed: int, seq: list[Frame]) -> None:
+    """Full tables with 3 joint teammates, q values at the export scale and full PNN
+    classes (4 tables, loaded once; the random-table test draws its own pool of them)."""
+    ct = accepted_ctables(TableShape(3, True, 8192 * Q, 64, "full", "random", "random",
+                                     "random", "random", seed))
     assert _run_c(ct, seq) == _run_golden(ct, seq)
 
 
