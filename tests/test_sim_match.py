@@ -197,3 +197,14 @@ def test_cli_bench_quick_prints_one_json_object(capsys: pytest.CaptureFixture) -
     for key in ("physics_frames_per_s", "match_frames_per_s", "single_match_frames_per_s"):
         assert report[key] > 0
     assert set(report["scaling"]) == {"1", "4"}
+
+
+@pytest.mark.parametrize(("strong", "weak"), [("tier2", "tier1"), ("tier4", "tier2")])
+def test_tier_ordering_holds_where_it_is_decisive(strong: str, weak: str) -> None:
+    """The claimed ordering on the pairings that decide it in a few short matches
+    (benchmarks/tiers.md: tier2 beats tier1 53:3 over 20 x 120 s; tier4 is two steps
+    above tier2); the adjacent organised tiers (tier3 / tier2, tier4 / tier3) are too
+    close for a short test and are measured by `mirosot sim tiers` instead."""
+    row = play_pairing(strong, weak, matches=8, seconds=60.0, seed=3)
+    assert row["strong_goals"] > row["weak_goals"]
+    assert row["strong_wins"] > row["weak_wins"]

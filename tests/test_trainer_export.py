@@ -137,8 +137,12 @@ def test_engine_decides_as_the_float_policy(run_dir: Path) -> None:
     # end to end the fixed-point PNN's posteriors differ where class densities fall
     # below Q16 resolution (docs/training.md, "Export and evaluation"): reported, with
     # the posterior error, not bounded here
-    assert rep["agree"] <= rep["decisions"]
+    # the counts agree with the confusion matrix (float action x engine action)
+    confusion = np.array(rep["confusion"])
+    assert confusion.sum() == rep["decisions"] and np.trace(confusion) == rep["agree"]
+    assert rep["agreement"] == rep["agree"] / rep["decisions"]
     assert set(rep["posterior_error"]) == {"p50", "p90", "p99", "max"}
+    assert 0.0 <= rep["posterior_error"]["p50"] <= rep["posterior_error"]["max"] <= 1.0
 
 
 def test_compact_export_is_the_greedy_consequents(run_dir: Path) -> None:
