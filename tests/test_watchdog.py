@@ -127,6 +127,7 @@ class Sink:
         self.port = self.sock.getsockname()[1]
         self.data = bytearray()
         self.stop = threading.Event()
+        self.drained = threading.Event()  # a client closed and every byte it sent is in
         self.thread = threading.Thread(target=self._run, daemon=True)
         self.thread.start()
 
@@ -144,6 +145,7 @@ class Sink:
                     except TimeoutError:
                         continue
                     if not chunk:
+                        self.drained.set()
                         break
                     self.data += chunk
 
@@ -194,7 +196,7 @@ def test_play_sends_stop_last_when_interrupted(tmp_path: Path, signum: int) -> N
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-        time.sleep(0.1)
+        sink.drained.wait(timeout=10)  # the radio connection closed: every byte is in
         sink.close()
     assert proc.returncode == 0, err.decode()
     packets = radio.Decoder().feed(bytes(sink.data))
