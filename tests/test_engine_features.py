@@ -242,10 +242,7 @@ def test_features_within_lsb_of_float_formulas(ours: list[Robot], theirs: list[R
     f = Frame(ball_seen=1, ball_x=bx, ball_y=by, ours=ours, theirs=theirs, game_state=1)
     b = Ball(bx, by, vx, vy)
     ref, margin = float_features(DEFAULT_PARAMS, f, b, player)
-    # within 2 mm / 2 mm/s of a boundary the two may branch apart: the engine's sqrt and
-    # atan2 errors carry into posture costs and lengths (seen at a margin of 1.0000000001:
-    # three robots and the ball within 3 mm, s4 picked another teammate)
-    assume(margin > 2.0)
+    assume(margin > 1.0)  # within 1 mm / 1 mm/s of a boundary the two may branch apart
     got = gf.mirosot_features_player(DEFAULT_PARAMS, f, b, player)
     for i, (s, r) in enumerate(zip(got.s, ref, strict=True)):
         assert abs(s - r * Q) <= FLOAT_LSB_BOUND, (i + 1, s / Q, r)
