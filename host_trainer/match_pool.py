@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import multiprocessing
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -90,7 +90,6 @@ class ChunkResult:
     attempts: dict[str, np.ndarray]  # attempts, successes, discarded: (n, 7) per match
     logs: dict[str, DecisionLog]  # opponent -> decisions, `match` = the match id
     recording: Any = None
-    decisions: dict[str, int] = field(default_factory=dict)
 
 
 def _team_view(xy: np.ndarray, sign: np.ndarray) -> np.ndarray:
