@@ -79,9 +79,12 @@ def attach(record_path: Path, bench_dir: Path, baseline: str = "1ec0874") -> Non
         f"\n\nRatio of the best batch of each build: **m = 1: {ratio['1']:.2f}x, m = 3: "
         f"{ratio['3']:.2f}x** ({rec['rounds']} rounds x {rec['trials_per_measurement']} "
         f"timed trials per measurement, the builds alternating; {rec['cpu']}, "
-        f"{rec['nproc']} CPUs, load average {rec['load_average_at_end']:.1f} at the end: "
-        "the machine was shared with other engineers' work; "
-        f"{record_path.as_posix()}, made by studies/train_speed/side_by_side.py).")
+        f"{rec['nproc']} CPUs, load average {rec['load_average_at_end']:.1f} at the end, "
+        "of which about 2 is the measurement's own two workers; "
+        f"{record_path.as_posix()}, made by studies/train_speed/side_by_side.py). "
+        "Against the earlier build at the batch its bench used (B = 16): "
+        + ", ".join(f"m = {m}: {med[f'new m={m} B=256'] / med[f'old m={m} B=16']:.2f}x"
+                    for m in (1, 3)) + ".")
     train_json = bench_dir / "train.json"
     result = json.loads(train_json.read_text())
     result["side_by_side"] = {"baseline": baseline, "text": text, "record": rec}
