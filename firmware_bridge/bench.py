@@ -21,13 +21,13 @@ from typing import Any
 
 import numpy as np
 
+from engine_c import field as fld
 from firmware_bridge import radio
 from firmware_bridge.cobs import cobs_decode
 from firmware_bridge.frameloop import FrameLoop, UdpVisionSource
 from firmware_bridge.referee import RefereeCommand
 from firmware_bridge.transport import LinkState, SerialTransport
 from firmware_bridge.vision_udp import VisionPacket, pack_vision
-from sim import field as fld
 
 
 def synthetic_frames(count: int, seed: int = 0) -> list[bytes]:

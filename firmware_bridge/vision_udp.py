@@ -27,7 +27,7 @@ from urllib.parse import urlsplit
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from sim import field as fld
+from engine_c import field as fld
 
 MAGIC = b"MSVF"
 VERSION = 1

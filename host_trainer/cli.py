@@ -27,7 +27,7 @@ def register(commands: Any, bench: Any) -> None:
     _register_bench_train(bench)
     _register_bench_skills(bench)
     _register_export_eval(commands)
-    from host_trainer.ablate import register_bench as register_bench_ablations
+    from host_trainer.evaluation.ablate import register_bench as register_bench_ablations
 
     register_bench_ablations(bench)
 
@@ -35,8 +35,8 @@ def register(commands: Any, bench: Any) -> None:
 def _train(args: argparse.Namespace) -> int:
     import sys
 
-    from host_trainer.config import TrainConfig
-    from host_trainer.train import run_training
+    from host_trainer.method.config import TrainConfig
+    from host_trainer.training.train import run_training
 
     try:
         cfg = TrainConfig.from_toml(args.config)
@@ -78,7 +78,7 @@ class _TrainLog:
         import json
         import time
 
-        from host_trainer.report import TRAIN_LOG, train_log
+        from host_trainer.evaluation.report import TRAIN_LOG, train_log
 
         if exc[0] is not None or self.trials is None:
             return
@@ -94,7 +94,7 @@ def _default_team(args: argparse.Namespace) -> int:
     import sys
 
     from engine_c.tables import TableError
-    from host_trainer.default_team import build_default_team
+    from host_trainer.training.default_team import build_default_team
 
     try:
         summary = build_default_team(args.out, jobs=args.jobs, install=args.install)
@@ -187,7 +187,12 @@ def _export(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from engine_c.tables import TableError
-    from host_trainer.export import atomic_write, export_safe, export_tables, write_c_source
+    from host_trainer.training.export import (
+        atomic_write,
+        export_safe,
+        export_tables,
+        write_c_source,
+    )
 
     # given only: export_safe's defaults are the documented ones
     safe_options = {k: v for k, v in (("confidence", args.confidence),
@@ -228,7 +233,7 @@ def _eval(args: argparse.Namespace) -> int:
     import sys
 
     from engine_c.tables import TableError
-    from host_trainer.evaluate import main_eval
+    from host_trainer.evaluation.evaluate import main_eval
 
     try:
         return main_eval(args)
@@ -241,7 +246,7 @@ def _report(args: argparse.Namespace) -> int:
     import sys
 
     from engine_c.tables import TableError
-    from host_trainer.report import write_report
+    from host_trainer.evaluation.report import write_report
 
     try:
         path = write_report(args.run, args.out, matches=args.matches, seconds=args.seconds,
@@ -255,7 +260,7 @@ def _report(args: argparse.Namespace) -> int:
 
     from rich.console import Console
 
-    from host_trainer.evaluate import table1
+    from host_trainer.evaluation.evaluate import table1
 
     result = json.loads((path.parent / "eval.json").read_text())
     console = Console()
@@ -293,7 +298,7 @@ def _bench_skills(args: argparse.Namespace) -> int:
     import sys
     from pathlib import Path
 
-    from host_trainer.scenarios import suite_markdown, suite_report
+    from host_trainer.evaluation.scenarios import suite_markdown, suite_report
 
     try:
         tables = None if args.tables == "default" else Path(args.tables).read_bytes()
@@ -327,7 +332,7 @@ def _bench_train(args: argparse.Namespace) -> int:
     import sys
     from pathlib import Path
 
-    from host_trainer.bench import markdown, run
+    from host_trainer.training.bench import markdown, run
 
     try:
         result = run(blocks=args.blocks, quick=args.quick, matches=args.matches)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from sim import field
+from engine_c import field
 
 
 def _require(name: str, value: float, *, low: float | None = None, high: float | None = None,

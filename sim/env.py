@@ -44,7 +44,7 @@ except ModuleNotFoundError as err:  # pragma: no cover - depends on the install
         "sim.env needs the 'env' extra: pip install 'mirosot-masrl[env]' (pettingzoo, gymnasium)"
     ) from err
 
-from sim import field
+from engine_c import field
 from sim.match import derive_seeds
 from sim.opponents import make_team
 from sim.team import Team

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim import field
+from engine_c import field
 from sim.drive import DriveLimits, go_to_point, go_to_pose, turn_to, wrap_angle
 from sim.streams import MatchStreams
 from sim.team import STATE_PLAY, Team

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim import field
+from engine_c import field
 from sim.config import SimConfig
 
 SQRT2 = float(np.sqrt(2.0))

@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from sim import field
+from engine_c import field
 from sim.config import SimConfig
 from sim.physics import (
     ROBOT_PAIR_DISTANCE,

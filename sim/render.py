@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from sim import field
+from engine_c import field
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

@@ -13,7 +13,7 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from sim import field
+from engine_c import field
 from sim.render import BALL_COLOUR, FIELD_COLOUR, TEAM_COLOURS
 
 if TYPE_CHECKING:

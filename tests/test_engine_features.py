@@ -20,7 +20,7 @@ from engine_strategies import (
 from hypothesis import HealthCheck, assume, example, given, seed, settings
 from hypothesis import strategies as st
 
-import sim.field as field
+import engine_c.field as field
 from engine_c._ffi import ffi, lib
 from engine_c.golden import ballfilter as gb
 from engine_c.golden import features as gf

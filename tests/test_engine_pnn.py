@@ -410,10 +410,10 @@ def test_end_to_end_decision_agreement(tmp_path: Path) -> None:
     sys.path.insert(0, str(Path(__file__).parent))
     from test_trainer_export import make_run
 
-    from host_trainer.evaluate import play_evaluation
-    from host_trainer.export import export_tables
-    from host_trainer.float_policy import FloatPolicy
-    from host_trainer.quantize_report import agreement_report
+    from host_trainer.evaluation.evaluate import play_evaluation
+    from host_trainer.evaluation.float_policy import FloatPolicy
+    from host_trainer.evaluation.quantize_report import agreement_report
+    from host_trainer.training.export import export_tables
 
     make_run(tmp_path, seed=1)
     data, _ = export_tables(tmp_path)

@@ -119,7 +119,7 @@ def test_clear_criterion_follows_the_issue_definition() -> None:
     field; not a ball left in front of our goal, not a wing ball that did not go up the
     field; a path across our goal mouth spoils the episode, one hit away from it does
     not; a goal against spoils it too; the old rule (clear_rule="half") is kept."""
-    from host_trainer.success import (
+    from host_trainer.method.success import (
         CLEAR,
         OWNER_THEM,
         OWNER_US,
@@ -137,7 +137,7 @@ def test_clear_criterion_follows_the_issue_definition() -> None:
 
     def evidence(ball: list[float], touched: bool, goals_against: int = 0,
                  owner: int = OWNER_US) -> object:
-        from host_trainer.success import Evidence
+        from host_trainer.method.success import Evidence
 
         t = np.zeros((1, 5), bool)
         t[0, 1] = touched
@@ -169,7 +169,7 @@ def test_mark_criterion_keeps_the_marker_out_of_our_penalty_area() -> None:
     """Tried: the opponent nearest our goal far out: the goal-side segment counts, but not
     its part inside our penalty area (grown by half a robot's diagonal); the opponent
     inside the area: the mark point is the area's edge on the line goal -> opponent."""
-    from host_trainer.success import marking_in_place
+    from host_trainer.method.success import marking_in_place
 
     theirs = np.zeros((1, 5, 2))
     theirs[0, 1:] = [[-300.0, 0.0], [500.0, 500.0], [600.0, -500.0], [700.0, 0.0]]

@@ -343,7 +343,7 @@ def test_constants_match(eng) -> None:
 
 
 def test_engine_field_copy_matches_sim() -> None:
-    from sim import field
+    from engine_c import field
 
     assert DEFAULT_PARAMS["field_length"] == field.FIELD_LENGTH
     assert DEFAULT_PARAMS["field_width"] == field.FIELD_WIDTH

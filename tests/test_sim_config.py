@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from sim import field
+from engine_c import field
 from sim.config import SimConfig, VisionConfig
 
 

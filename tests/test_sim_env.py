@@ -10,7 +10,7 @@ pytest.importorskip("pettingzoo")
 
 from pettingzoo.test import parallel_api_test  # noqa: E402
 
-from sim import field  # noqa: E402
+from engine_c import field  # noqa: E402
 from sim.config import SimConfig  # noqa: E402
 from sim.env import (  # noqa: E402
     AGENTS,

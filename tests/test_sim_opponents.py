@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim import field
+from engine_c import field
 from sim.drive import DriveLimits, go_to_point, go_to_pose, turn_to, wrap_angle
 from sim.opponents import (
     KEEPER_X,

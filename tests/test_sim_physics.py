@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim import field
+from engine_c import field
 from sim.config import SimConfig
 from sim.physics import (
     Geometry,

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sim import field
+from engine_c import field
 from sim.config import SimConfig
 from sim.physics import Geometry
 from sim.referee import (

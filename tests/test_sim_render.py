@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from sim import field
+from engine_c import field
 from sim.match import Recording, play_match
 from sim.render import field_outline, render_png, render_rgb, robot_corners
 from sim.replay_html import ACTION_NAMES, replay_html, write_replay

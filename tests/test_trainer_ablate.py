@@ -9,17 +9,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host_trainer import fql
-from host_trainer.ablate import (
+from host_trainer.evaluation.ablate import (
     ABLATION_BASE,
     markdown,
     other_sharing_periods,
     run_ablations,
     variants,
 )
-from host_trainer.config import TrainConfig
-from host_trainer.rollout import Learner
-from host_trainer.sharing import sharing_due
+from host_trainer.method import fql
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.sharing import sharing_due
+from host_trainer.training.rollout import Learner
 
 
 def test_teammate_prediction_is_validated() -> None:

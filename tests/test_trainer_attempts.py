@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from host_trainer.attempts import HORIZON_S, AttemptTracker, FrameEvidence
-from host_trainer.success import CLEAR, DRIBBLE, INTERCEPT, MARK, PASS, SHOOT
-from sim import field
+from engine_c import field
+from host_trainer.evaluation.attempts import HORIZON_S, AttemptTracker, FrameEvidence
+from host_trainer.method.success import CLEAR, DRIBBLE, INTERCEPT, MARK, PASS, SHOOT
 
 FPS = 60.0
 HORIZON = int(round(HORIZON_S * FPS))
@@ -263,8 +263,8 @@ def test_bad_input_is_refused() -> None:
 def test_expert_team_rates_in_matches_are_not_near_zero() -> None:
     """The skill-episode measure gave the expert team 0-5 % in matches; completions over
     attempts must give it rates of the order of its scenario successes."""
-    from host_trainer.engine_team import expert_tables
-    from host_trainer.evaluate import play_evaluation
+    from host_trainer.evaluation.evaluate import play_evaluation
+    from sim.engine_team import expert_tables
 
     m = play_evaluation(expert_tables(), "tier2", 4, 0, seconds=30.0).metrics
     counted = [name for name in ("shoot", "pass") if m["attempts"][name] > 10]

@@ -12,9 +12,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state, save_checkpoint
-from host_trainer.config import TrainConfig
-from host_trainer.train import CHECKPOINT, run_training
+from host_trainer.method.config import TrainConfig
+from host_trainer.training.checkpoint import (
+    load_checkpoint,
+    rng_from_state,
+    rng_state,
+    save_checkpoint,
+)
+from host_trainer.training.train import CHECKPOINT, run_training
 from mirosot.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -62,8 +67,8 @@ def test_resume_in_fresh_process_is_bit_identical(tmp_path: Path) -> None:
     run_training(cfg, split, progress=False, stop_after=2)
     with pytest.raises(ValueError, match="already holds a checkpoint"):
         run_training(cfg, split, progress=False)
-    code = ("import sys; from host_trainer.config import TrainConfig; "
-            "from host_trainer.train import run_training; "
+    code = ("import sys; from host_trainer.method.config import TrainConfig; "
+            "from host_trainer.training.train import run_training; "
             f"run_training(TrainConfig(**{TINY!r}), sys.argv[1], resume=True, progress=False)")
     subprocess.run([sys.executable, "-c", code, str(split)], check=True, cwd=ROOT,
                    env=dict(os.environ, PYTHONPATH=str(ROOT)))

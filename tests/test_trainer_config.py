@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from host_trainer.config import TrainConfig
+from host_trainer.method.config import TrainConfig
 
 QUICK = Path(__file__).resolve().parents[1] / "host_trainer" / "configs" / "quick.toml"
 

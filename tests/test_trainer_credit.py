@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from host_trainer import fql
-from host_trainer.credit import Credit
+from host_trainer.method import fql
+from host_trainer.method.credit import Credit
 
 GAMMA, LAM, LR = 0.9, 0.5, 0.1
 
@@ -195,8 +195,8 @@ def test_goals_only_trial_moves_q_and_reaches_the_pnn() -> None:
     trial with goals q has moved, and the PNN's class rewards (Eq 10) saw the goals'
     +-10 shares."""
     import engine_c
-    from host_trainer.config import TrainConfig
-    from host_trainer.rollout import Learner, run_trial
+    from host_trainer.method.config import TrainConfig
+    from host_trainer.training.rollout import Learner, run_trial
 
     cfg = TrainConfig(seed=3, matches=12, trial_seconds=30.0, decision_frames=6,
                       n_joint_teammates=0, selection="qmax", reward_tau=0.0,

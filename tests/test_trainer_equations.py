@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from host_trainer import fql
-from host_trainer.assign import AssignWeights, assign_rewards, assignment_factors
-from host_trainer.rewards import (
+from host_trainer.method import fql
+from host_trainer.method.assign import AssignWeights, assign_rewards, assignment_factors
+from host_trainer.method.rewards import (
     IntervalTracker,
     RewardWeights,
     distance_reward,
@@ -20,8 +20,8 @@ from host_trainer.rewards import (
     score_reward,
     team_reward,
 )
-from host_trainer.sharing import share_q, sharing_due
-from host_trainer.success import OWNER_THEM, OWNER_US, EpisodeState, Evidence, on_target
+from host_trainer.method.sharing import share_q, sharing_due
+from host_trainer.method.success import OWNER_THEM, OWNER_US, EpisodeState, Evidence, on_target
 
 MF = (np.full((6, 3), 0.25), np.full((6, 3), 2.0), np.tile([0.0, 0.5, 1.0], (6, 1)), 0.0)
 

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import engine_c
-from host_trainer.engine_team import EngineTeam
-from host_trainer.evaluate import play_evaluation, resolve_opponents
+from host_trainer.evaluation.evaluate import play_evaluation, resolve_opponents
 from mirosot.cli import main
+from sim.engine_team import EngineTeam
 from sim.match import play_match
 from sim.team import Team
 
@@ -46,7 +46,7 @@ def test_default_tables_json(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_expert_tables_are_the_rule_base_alone(capsys: pytest.CaptureFixture[str]) -> None:
     """`--tables expert` plays expert.rules without the shipped learned rules."""
-    from host_trainer.engine_team import expert_tables
+    from sim.engine_team import expert_tables
 
     out = _eval_json(capsys, "--tables", "expert", "--opponent", "tier1", "--matches", "1",
                      "--seed", "3", "--seconds", "4")
@@ -163,8 +163,8 @@ def test_same_result_however_the_matches_are_batched_or_spread() -> None:
     """Each match is seeded by (seed, its id) alone (sim/streams.py): the eval numbers of
     two opponents planned together in one batch, cut into batches of one match, and one
     opponent at a time over two processes are the same, key for key."""
-    import host_trainer.match_pool as pool
-    from host_trainer.evaluate import play_opponents
+    import host_trainer.evaluation.match_pool as pool
+    from host_trainer.evaluation.evaluate import play_opponents
 
     tables = engine_c.default_tables()
     opponents = ["tier1", "expert"]
@@ -189,7 +189,7 @@ def test_same_result_however_the_matches_are_batched_or_spread() -> None:
 
 
 def test_goal_diff_ci95_is_the_t_interval_of_the_per_match_differences() -> None:
-    from host_trainer.match_pool import mean_ci95, t_quantile_975
+    from host_trainer.evaluation.match_pool import mean_ci95, t_quantile_975
 
     low, high = mean_ci95(np.array([1.0, 2.0, 3.0]))
     half = 4.303 * 1.0 / np.sqrt(3.0)  # t(0.975, 2) * sd / sqrt(n)

@@ -13,9 +13,11 @@ import pytest
 
 import engine_c
 from engine_c.tables import read_tables
-from host_trainer.config import TrainConfig
-from host_trainer.evaluate import play_evaluation
-from host_trainer.export import (
+from host_trainer.evaluation.evaluate import play_evaluation
+from host_trainer.evaluation.float_policy import FloatPolicy
+from host_trainer.evaluation.quantize_report import agreement_report
+from host_trainer.method.config import TrainConfig
+from host_trainer.training.export import (
     Q_TARGET,
     c_identifier,
     expert_consequents,
@@ -26,9 +28,7 @@ from host_trainer.export import (
     policy_pnn,
     write_c_source,
 )
-from host_trainer.float_policy import FloatPolicy
-from host_trainer.quantize_report import agreement_report
-from host_trainer.train import Trainer
+from host_trainer.training.train import Trainer
 from mirosot.cli import main
 
 ENGINE = Path(engine_c.__file__).parent
@@ -92,7 +92,7 @@ def test_exported_samples_are_labelled_by_the_exported_policy(tmp_path: Path) ->
     """Independent learners (the policy does not depend on the posteriors): after the
     export's relabelling every PNN sample sits in the class of the action the exported
     greedy policy takes in its state; none was lost (60 samples, no class over 64)."""
-    from host_trainer.rollout import Learner
+    from host_trainer.training.rollout import Learner
 
     make_run(tmp_path, m=0)
     run = load_run(tmp_path)
@@ -162,7 +162,7 @@ def test_compact_export_is_the_greedy_consequents(run_dir: Path) -> None:
 def test_vote_export_is_the_greedy_consequents_voted(run_dir: Path, tmp_path: Path) -> None:
     """--vote: the greedy consequents as one-hot q with q-max selection and no teammates;
     a run whose greedy consequents are the expert rules then decides as the expert team."""
-    from host_trainer.engine_team import expert_consequents, expert_tables
+    from sim.engine_team import expert_consequents, expert_tables
 
     data, summary = export_tables(run_dir, vote=True)
     t = read_tables(data)

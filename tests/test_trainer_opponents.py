@@ -11,15 +11,15 @@ import numpy as np
 import pytest
 
 from engine_c.tables import TableError
-from host_trainer.checkpoint import load_checkpoint
-from host_trainer.config import TrainConfig
-from host_trainer.engine_team import expert_consequents, expert_tables, opponent_team
-from host_trainer.evaluate import TIERS, play_evaluation, resolve_opponents
-from host_trainer.export import export_tables, tables_from_state
-from host_trainer.fql import qmax_action
-from host_trainer.rollout import Learner, release_warm_start, warm_start_expert
-from host_trainer.train import CHECKPOINT, Trainer, run_training
+from host_trainer.evaluation.evaluate import TIERS, play_evaluation, resolve_opponents
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.fql import qmax_action
+from host_trainer.training.checkpoint import load_checkpoint
+from host_trainer.training.export import export_tables, tables_from_state
+from host_trainer.training.rollout import Learner, release_warm_start, warm_start_expert
+from host_trainer.training.train import CHECKPOINT, Trainer, run_training
 from mirosot.cli import main
+from sim.engine_team import expert_consequents, expert_tables, opponent_team
 
 KEYS = {"goals_for", "goals_against", "goal_diff_per_match", "win_rate", "possession",
         "ball_in_opponent_half", "prediction_accuracy", "success"}

@@ -12,10 +12,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from host_trainer.bench import markdown
-from host_trainer.checkpoint import load_checkpoint
-from host_trainer.config import TrainConfig
-from host_trainer.parallel import (
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.pnn import PNN
+from host_trainer.training.bench import markdown
+from host_trainer.training.checkpoint import load_checkpoint
+from host_trainer.training.parallel import (
     ProcessPool,
     match_shares,
     merge_pnn,
@@ -24,8 +25,7 @@ from host_trainer.parallel import (
     sync_due,
     worker_seeds,
 )
-from host_trainer.pnn import PNN
-from host_trainer.train import CHECKPOINT, run_training, trial_seeds
+from host_trainer.training.train import CHECKPOINT, run_training, trial_seeds
 
 TINY = dict(seed=5, matches=3, trials=4, trial_seconds=4.0, n_joint_teammates=1,
             eval_period=2, checkpoint_period=1, sharing_period=2, pnn_relabel_period=2,
@@ -249,7 +249,7 @@ def test_bench_markdown_reports_both_counts() -> None:
 def test_process_cpu_seconds_of_this_process() -> None:
     import os
 
-    from host_trainer.bench import process_cpu_seconds
+    from host_trainer.training.bench import process_cpu_seconds
 
     sum(i * i for i in range(200_000))  # spend some CPU
     cpu = process_cpu_seconds(os.getpid())

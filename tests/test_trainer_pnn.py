@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from engine_c.golden import pnn as golden_pnn
-from host_trainer.pnn import PNN, joint_states, loss_from_reward, states_from_joint
+from host_trainer.method.pnn import PNN, joint_states, loss_from_reward, states_from_joint
 
 
 def test_joint_state_layout_matches_engine() -> None:
@@ -50,7 +50,7 @@ def test_eq10_losses() -> None:
 def test_eq10_loss_bounds() -> None:
     """A class mean reward near 0 gives Eq 10 ~0 (from above) or ~inf (from below); the
     configured bounds hold it, and the config's bounds reach the PNN the run builds."""
-    from host_trainer.config import TrainConfig
+    from host_trainer.method.config import TrainConfig
 
     r = np.array([0.007, -0.01, 3.0, 0.9, -20.0])
     assert list(loss_from_reward(r, 1.0, 0.1, 0.5, 2.0)) == pytest.approx(

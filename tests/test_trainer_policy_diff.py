@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host_trainer import policy_diff
+from studies.policy_diff import policy_diff
 
 
 def test_deviation_report_hand_case() -> None:

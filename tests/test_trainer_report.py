@@ -12,10 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from host_trainer.config import TrainConfig
-from host_trainer.plots import FIGURES, load_metrics, write_plots
-from host_trainer.report import PAPER_TABLE1, TRAIN_LOG, untrained_tables
-from host_trainer.report_html import SECTIONS, verdict
+from host_trainer.evaluation.plots import FIGURES, load_metrics, write_plots
+from host_trainer.evaluation.report import PAPER_TABLE1, TRAIN_LOG, untrained_tables
+from host_trainer.evaluation.report_html import SECTIONS, verdict
+from host_trainer.method.config import TrainConfig
 from mirosot.cli import main
 
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from host_trainer.config import TrainConfig
-from host_trainer.reward_study import main, parse_changes, run_study
+from host_trainer.method.config import TrainConfig
+from studies.reward_study.reward_study import main, parse_changes, run_study
 
 TINY = TrainConfig(seed=1, matches=2, trial_seconds=6.0, decision_frames=3,
                    n_joint_teammates=1, workers=1)
@@ -25,7 +25,7 @@ def test_parse_changes() -> None:
 def test_a_change_to_the_expert_consequent_changes_nothing() -> None:
     """Both arms play the same trials: with no real change every number is equal, so a
     difference in the study comes from the change, not from the seeds."""
-    from host_trainer.engine_team import expert_consequents
+    from sim.engine_team import expert_consequents
 
     rule = 255
     same = run_study(TINY, {rule: int(expert_consequents()[rule])}, "tier4", 2)

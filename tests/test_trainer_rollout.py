@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host_trainer.config import TrainConfig
-from host_trainer.rewards import TERM_NAMES
-from host_trainer.train import run_training
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.rewards import TERM_NAMES
+from host_trainer.training.train import run_training
 
 TINY = dict(seed=2, matches=2, trials=2, trial_seconds=4.0, n_joint_teammates=1,
             eval_period=1, pnn_add_threshold=-100.0,
@@ -63,7 +63,7 @@ def test_cli_train(tmp_path: Path) -> None:
 
 
 def test_pnn_offered_tick_rule() -> None:
-    from host_trainer.rollout import pnn_offered
+    from host_trainer.training.rollout import pnn_offered
 
     closing = np.array([[True, True, True, True], [True, False, True, True]])
     ticks = np.array([[0, 0, 0, 0], [7, 7, 4, 4]])
@@ -79,7 +79,7 @@ def _stride_run(stride: int) -> tuple[list[np.ndarray], np.ndarray, np.ndarray, 
     same decisions). Returns the joint states of every decision tick, the stored samples
     and their agents in storing order, and the trial's decision count."""
     import engine_c
-    from host_trainer.rollout import Learner, run_trial
+    from host_trainer.training.rollout import Learner, run_trial
 
     cfg = TrainConfig(seed=4, matches=2, trial_seconds=6.0, decision_frames=3,
                       n_joint_teammates=0, pnn_add_threshold=-100.0, pnn_add_stride=stride,
@@ -144,7 +144,7 @@ def test_pnn_add_stride_validation(bad: object) -> None:
 def test_exploration_hold_hand_sequence() -> None:
     """One match, agents 0-1: agent 0 explores (draw 3, greedy 1) and keeps 3 for 3 ticks
     in all; a greedy draw starts nothing; out of play ends a hold; length 1 = no holds."""
-    from host_trainer.rollout import ExplorationHold
+    from host_trainer.training.rollout import ExplorationHold
 
     h = ExplorationHold(1, 3)
     on = np.ones((1, 4), dtype=bool)
@@ -169,7 +169,7 @@ def test_exploration_hold_in_a_trial() -> None:
     """A short q-max trial with explore_hold 4: every exploratory draw is played on the
     next 3 decision ticks as well, and the trial is deterministic."""
     import engine_c
-    from host_trainer.rollout import ExplorationHold, Learner, run_trial
+    from host_trainer.training.rollout import ExplorationHold, Learner, run_trial
 
     cfg = TrainConfig(seed=1, matches=2, trial_seconds=6.0, decision_frames=3,
                       n_joint_teammates=0, selection="qmax", explore_hold=4, workers=1)

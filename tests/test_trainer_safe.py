@@ -16,7 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from trainer_helpers import assert_parallel_refused, assert_resume_bit_identical
 
-from host_trainer.action_stats import (
+from host_trainer.method.config import TrainConfig
+from host_trainer.training.action_stats import (
     BASELINE,
     COLUMNS,
     N_RULES,
@@ -27,9 +28,8 @@ from host_trainer.action_stats import (
     safe_consequents,
     screen,
 )
-from host_trainer.checkpoint import load_checkpoint
-from host_trainer.config import TrainConfig
-from host_trainer.train import CHECKPOINT, run_training
+from host_trainer.training.checkpoint import load_checkpoint
+from host_trainer.training.train import CHECKPOINT, run_training
 
 TINY = dict(seed=5, matches=2, trials=4, trial_seconds=6.0, decision_frames=3,
             n_joint_teammates=1, selection="qmax", initial_policy="expert",
@@ -272,7 +272,7 @@ def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     reported changes; the engine loads them. A run without probes is refused."""
     import engine_c
     from engine_c.tables import read_tables
-    from host_trainer.export import expert_consequents
+    from host_trainer.training.export import expert_consequents
     from mirosot.cli import main
 
     run_training(TrainConfig(**TINY), tmp_path / "run", progress=False)
@@ -368,7 +368,7 @@ def test_committed_probe_config_is_frozen_and_probes() -> None:
 def test_a_probe_holds_even_the_greedy_action() -> None:
     """A probe starts a hold of its action although it equals the greedy one (a plain
     exploratory draw of the greedy action does not); held ticks are not probed again."""
-    from host_trainer.rollout import ExplorationHold
+    from host_trainer.training.rollout import ExplorationHold
 
     hold = ExplorationHold(1, 4)
     decided = np.ones((1, 4), dtype=bool)

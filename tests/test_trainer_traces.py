@@ -14,7 +14,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from host_trainer import fql
+from host_trainer.method import fql
 
 
 class DenseTraces:

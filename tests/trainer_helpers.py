@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host_trainer.checkpoint import load_checkpoint
-from host_trainer.config import TrainConfig
-from host_trainer.train import CHECKPOINT, run_training
+from host_trainer.method.config import TrainConfig
+from host_trainer.training.checkpoint import load_checkpoint
+from host_trainer.training.train import CHECKPOINT, run_training
 
 
 def assert_resume_bit_identical(cfg: TrainConfig, root: Path, stop_after: int,
@@ -29,7 +29,7 @@ def assert_resume_bit_identical(cfg: TrainConfig, root: Path, stop_after: int,
 
 def assert_parallel_refused(cfg: TrainConfig, match: str) -> None:
     """ParallelTrainer refuses cfg with a ValueError matching `match` and closes its pool."""
-    from host_trainer.parallel import ParallelTrainer
+    from host_trainer.training.parallel import ParallelTrainer
 
     class Pool:
         closed = False

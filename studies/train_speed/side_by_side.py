@@ -32,8 +32,12 @@ CHILD = r"""
 import json, statistics, sys, tempfile, time
 from pathlib import Path
 import host_trainer
-from host_trainer.config import TrainConfig
-from host_trainer.parallel import ParallelTrainer, ProcessPool
+try:  # this tree (host_trainer/method, training: issue 20) or an earlier, flat one
+    from host_trainer.method.config import TrainConfig
+    from host_trainer.training.parallel import ParallelTrainer, ProcessPool
+except ImportError:
+    from host_trainer.config import TrainConfig
+    from host_trainer.parallel import ParallelTrainer, ProcessPool
 m, matches, trials = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
 cfg = TrainConfig(seed=0, matches=matches, trial_seconds=10.0, decision_frames=6,
                   n_joint_teammates=m, sharing_period=1, pnn_relabel_period=1, eval_period=1,
@@ -68,7 +72,7 @@ def measure(tree: Path, m: int, matches: int, trials: int) -> dict[str, object]:
 
 def attach(record_path: Path, bench_dir: Path, baseline: str = "1ec0874") -> None:
     """Add the record as `side_by_side` to bench_dir/train.json and rewrite train.md."""
-    from host_trainer.bench import markdown
+    from host_trainer.training.bench import markdown
 
     rec = json.loads(record_path.read_text())
     med = rec["median_match_frames_per_s"]

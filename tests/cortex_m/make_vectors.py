@@ -63,9 +63,9 @@ TEAM_NAMES = ("expert", "compact", "learned_full_m3", "bench_full_m3")
 
 def learned_full_tables() -> bytes:
     """Full joint-q tables (m = 3) exported from a short seeded training run."""
-    from host_trainer.config import TrainConfig
-    from host_trainer.export import export_tables
-    from host_trainer.train import run_training
+    from host_trainer.method.config import TrainConfig
+    from host_trainer.training.export import export_tables
+    from host_trainer.training.train import run_training
 
     with tempfile.TemporaryDirectory() as run_dir:
         run_training(TrainConfig(**LEARNED_CONFIG), run_dir, progress=False)  # type: ignore[arg-type]

@@ -58,10 +58,10 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.action_stats import BASELINE, ActionStats, Comparison, safe_consequents
-from host_trainer.config import TrainConfig
-from host_trainer.engine_team import expert_consequents  # the fallback and the gate's baseline
-from host_trainer.pnn import PNN
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.pnn import PNN
+from host_trainer.training.action_stats import BASELINE, ActionStats, Comparison, safe_consequents
+from sim.engine_team import expert_consequents  # the fallback and the gate's baseline
 
 CHECKPOINT = "checkpoint.npz"
 Q_TARGET = 8192.0  # max |q| after scaling: headroom below Q16's 32768 for rounding sums
@@ -91,7 +91,7 @@ class RunState:
 
     @property
     def memberships(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        from host_trainer.fql import default_memberships
+        from host_trainer.method.fql import default_memberships
 
         return default_memberships()
 
@@ -101,7 +101,7 @@ class RunState:
 
 def load_run(run_dir: str | Path) -> RunState:
     """The run's checkpoint; ValueError naming the problem if there is none usable."""
-    from host_trainer.checkpoint import load_checkpoint
+    from host_trainer.training.checkpoint import load_checkpoint
 
     d = Path(run_dir)
     if not d.is_dir():
@@ -136,7 +136,7 @@ def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
     pnn = copy.deepcopy(run.pnn)
     if cfg.teammate_prediction != "pnn" or int(pnn.n.sum()) == 0:
         return pnn, 0, True
-    from host_trainer.rollout import Learner
+    from host_trainer.training.rollout import Learner
 
     learner = Learner(cfg)
     learner.fq.q[:] = run.shared_q[None]

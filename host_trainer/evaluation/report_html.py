@@ -23,7 +23,7 @@ import html
 import math
 from typing import Any
 
-from host_trainer.plots import FIGURES
+from host_trainer.evaluation.plots import FIGURES
 
 CSS = """
 :root{--fg:#1d232a;--muted:#5b6570;--line:#d5dbe1;--band:#f3f6f8;--ours:#0b5cad;
@@ -300,7 +300,7 @@ def report_page(*, run_name: str, run: Any, summary: dict[str, Any], result: dic
                 figures: list[str], replay: str | None, poster: str | None,
                 train_log: list[dict[str, Any]], command: str) -> str:
     """The whole page (module docstring) as a string."""
-    from host_trainer.report import PAPER_TABLE1, REFERENCES
+    from host_trainer.evaluation.report import PAPER_TABLE1, REFERENCES
 
     labels = {"untrained": "untrained start", "default": "shipped default"}
     body = [f"<h1>Run <code>{esc(run_name)}</code></h1>",

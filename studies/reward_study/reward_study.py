@@ -27,11 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.config import TIERS, TrainConfig
-from host_trainer.rewards import TERM_NAMES
-from host_trainer.train import ACTION_NAMES as ACTIONS
+from host_trainer.method.config import TIERS, TrainConfig
+from host_trainer.method.rewards import TERM_NAMES
+from host_trainer.training.train import ACTION_NAMES as ACTIONS
 
-DEFAULT_CONFIG = Path(__file__).resolve().parent / "configs" / "default.toml"
+DEFAULT_CONFIG = (Path(__file__).resolve().parents[2] / "host_trainer" / "configs"
+                  / "default.toml")
 NO_EXPLORATION = 1e-9
 """Eq 14's temperature for the study: the -1000 gap makes every draw the greedy vote."""
 
@@ -74,8 +75,8 @@ def play_arm(cfg: TrainConfig, consequents: np.ndarray, opponent: str,
              trials: int) -> list[dict[str, Any]]:
     """One team's per-trial numbers over trials 0..trials-1 of cfg.seed."""
     import engine_c
-    from host_trainer.rollout import Learner, run_trial, warm_start_expert
-    from host_trainer.train import trial_seeds
+    from host_trainer.training.rollout import Learner, run_trial, warm_start_expert
+    from host_trainer.training.train import trial_seeds
 
     learner = Learner(cfg)
     learner.fq.q[:] = cfg.initial_q
@@ -112,7 +113,7 @@ def paired(base: list[dict[str, Any]], changed: list[dict[str, Any]]) -> dict[st
 
 def run_study(cfg: TrainConfig, changes: dict[int, int], opponent: str,
               trials: int) -> dict[str, Any]:
-    from host_trainer.engine_team import expert_consequents
+    from sim.engine_team import expert_consequents
 
     cfg = study_config(cfg)
     base_cons = expert_consequents()

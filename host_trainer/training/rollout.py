@@ -28,14 +28,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from host_trainer.action_stats import ActionStats, ReturnTraces, credit_columns
-from host_trainer.assign import AssignWeights, active_player, assign_rewards, assignment_factors
-from host_trainer.config import TrainConfig
-from host_trainer.credit import Credit
-from host_trainer.fql import FuzzyQ
-from host_trainer.pnn import PNN, joint_states, states_from_joint
-from host_trainer.rewards import IntervalTracker, RewardWeights, combine_terms, reward_terms
-from host_trainer.success import OWNER_US, EpisodeState
+from host_trainer.method.assign import (
+    AssignWeights,
+    active_player,
+    assign_rewards,
+    assignment_factors,
+)
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.credit import Credit
+from host_trainer.method.fql import FuzzyQ
+from host_trainer.method.pnn import PNN, joint_states, states_from_joint
+from host_trainer.method.rewards import IntervalTracker, RewardWeights, combine_terms, reward_terms
+from host_trainer.method.success import OWNER_US, EpisodeState
+from host_trainer.training.action_stats import ActionStats, ReturnTraces, credit_columns
 
 STATE_PLAY = 1
 
@@ -71,7 +76,7 @@ class Learner:
         self.fq = FuzzyQ(cfg.n_joint_teammates, cfg.initial_q, cfg.selection, cfg.next_value)
         self.fq.prune = cfg.rule_prune
         if cfg.initial_policy == "expert":
-            from host_trainer.engine_team import expert_consequents
+            from sim.engine_team import expert_consequents
 
             self.consequents = expert_consequents()
             warm_start_expert(self.fq.q, self.consequents, cfg.initial_expert_q)
@@ -207,9 +212,9 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     """Play and learn one trial of `cfg.trial_seconds` in `cfg.matches` matches against
     `opponent` (a tier, 'expert', or 'self' playing `opponent_tables`)."""
     from engine_c import BallFilters
-    from host_trainer.engine_team import opponent_team
     from sim.config import SimConfig, VisionConfig
     from sim.drive import DriveLimits
+    from sim.engine_team import opponent_team
     from sim.vision import VisionModel
     from sim.world import World
 

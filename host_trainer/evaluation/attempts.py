@@ -70,7 +70,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host_trainer.success import (
+from host_trainer.method.success import (
     CLEAR,
     INTERCEPT,
     OWNER_NOBODY,

@@ -56,7 +56,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host_trainer.success import (
+from engine_c import field
+from host_trainer.method.success import (
     CLEAR,
     DRIBBLE,
     INTERCEPT,
@@ -66,7 +67,6 @@ from host_trainer.success import (
     SHOOT,
     EpisodeState,
 )
-from sim import field
 
 DECISION_FRAMES = 6  # the trainer's default decision period K (host_trainer.config)
 AGENT = 1  # robot index of the agent
@@ -248,7 +248,7 @@ def run_scenario(scenario: Scenario, runs: int, seed: int,
                  tables: bytes | None = None) -> ScenarioResult:
     """Play `runs` seeded episodes of one scenario, batched; see the module docstring."""
     import engine_c
-    from host_trainer.rewards import IntervalTracker
+    from host_trainer.method.rewards import IntervalTracker
     from sim.config import SimConfig, VisionConfig
     from sim.drive import DriveLimits
     from sim.opponents import make_team

@@ -23,13 +23,18 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.action_stats import ActionStats
-from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state, save_checkpoint
-from host_trainer.config import TrainConfig
-from host_trainer.curriculum import Curriculum
-from host_trainer.rewards import TERM_NAMES
-from host_trainer.rollout import Learner, TrialStats, run_trial
-from host_trainer.sharing import share_q, sharing_due
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.curriculum import Curriculum
+from host_trainer.method.rewards import TERM_NAMES
+from host_trainer.method.sharing import share_q, sharing_due
+from host_trainer.training.action_stats import ActionStats
+from host_trainer.training.checkpoint import (
+    load_checkpoint,
+    rng_from_state,
+    rng_state,
+    save_checkpoint,
+)
+from host_trainer.training.rollout import Learner, TrialStats, run_trial
 
 ACTION_NAMES = ("shoot", "dribble", "pass", "intercept", "clear", "mark")
 CHECKPOINT = "checkpoint.npz"
@@ -132,7 +137,7 @@ class Trainer:
             return None
         if (self.selfplay_tables is None
                 or self.trial - self.selfplay_trial >= self.cfg.selfplay_period):
-            from host_trainer.export import tables_from_state
+            from host_trainer.training.export import tables_from_state
 
             self.selfplay_tables, _ = tables_from_state(self.cfg, self.learner.fq.q,
                                                         self.learner.pnn)
@@ -221,17 +226,17 @@ class Trainer:
 def make_trainer(config: TrainConfig, out: Path, ray_address: str | None = None) -> Trainer:
     """The single-process Trainer when the run resolves to one local worker, else a
     ParallelTrainer over worker processes or, with `ray_address`, Ray actors."""
-    from host_trainer.parallel import resolve_workers
+    from host_trainer.training.parallel import resolve_workers
 
     if ray_address is not None:
-        from host_trainer.parallel import ParallelTrainer
-        from host_trainer.ray_backend import RayPool
+        from host_trainer.training.parallel import ParallelTrainer
+        from host_trainer.training.ray_backend import RayPool
 
         return ParallelTrainer(config, out, RayPool(config, ray_address))
     workers = resolve_workers(config.workers, config.matches)
     if workers == 1:
         return Trainer(config, out)
-    from host_trainer.parallel import ParallelTrainer, ProcessPool
+    from host_trainer.training.parallel import ParallelTrainer, ProcessPool
 
     return ParallelTrainer(config, out, ProcessPool(config, workers))
 

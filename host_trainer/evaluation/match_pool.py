@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import DecisionLog, EngineTeam, opponent_team
+from sim.engine_team import DecisionLog, EngineTeam, opponent_team
 
 MAX_CHUNK = 128
 """At most this many matches in one batch (memory, and the time one chunk holds a core)."""
@@ -100,7 +100,7 @@ def play_chunk(tables: bytes, items: list[tuple[str, int]], seed: int, seconds: 
                record: tuple[str, int] | None = None) -> ChunkResult:
     """Play the chunk's matches as one batch (our team: the C engine per match, as on
     site); `record` = the (opponent, match id) whose frames are recorded, if here."""
-    from host_trainer.attempts import AttemptTracker, FrameEvidence
+    from host_trainer.evaluation.attempts import AttemptTracker, FrameEvidence
     from sim.config import SimConfig, VisionConfig
     from sim.drive import DriveLimits
     from sim.match import Recording, derive_seeds

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
-    from host_trainer.config import TrainConfig
+    from host_trainer.method.config import TrainConfig
 
 N_ACTIONS = 6
 N_AGENTS = 4

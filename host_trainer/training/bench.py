@@ -33,7 +33,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from host_trainer.config import TrainConfig
+from host_trainer.method.config import TrainConfig
 from sim import bench as sim_bench
 
 BENCH_CONFIG = dict(seed=0, matches=256, trial_seconds=10.0, decision_frames=6,
@@ -69,8 +69,8 @@ def worker_cpu_seconds(trainer: Any) -> list[float] | None:
 
 def _time_workers(base: TrainConfig, blocks: int, period: int, tmp: Path) -> dict[str, Any]:
     """One m: 1 and 2 workers on `base`, alternating blocks; medians and block rates."""
-    from host_trainer.parallel import ParallelTrainer, ProcessPool
-    from host_trainer.train import Trainer
+    from host_trainer.training.parallel import ParallelTrainer, ProcessPool
+    from host_trainer.training.train import Trainer
 
     tag = f"m{base.n_joint_teammates}"
     for w in (1, 2):

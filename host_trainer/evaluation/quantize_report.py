@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import DecisionLog, decided_pairs, joined_arrays
-from host_trainer.float_policy import FloatPolicy
+from host_trainer.evaluation.float_policy import FloatPolicy
+from sim.engine_team import DecisionLog, decided_pairs, joined_arrays
 
 AIM = 0.99
 
@@ -75,7 +75,7 @@ def agreement_report(policy: FloatPolicy, logs: list[DecisionLog]) -> dict[str, 
 def run_report(tables: bytes, policy: FloatPolicy, opponents: list[str], matches: int,
                seed: int, seconds: float | None) -> dict[str, Any]:
     """Play evaluation matches with the engine and compare every decision."""
-    from host_trainer.evaluate import play_evaluation
+    from host_trainer.evaluation.evaluate import play_evaluation
 
     logs = [play_evaluation(tables, o, matches, seed, seconds).log for o in opponents]
     report = agreement_report(policy, logs)
@@ -97,7 +97,7 @@ def format_report(report: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     from engine_c.tables import TableError
-    from host_trainer.evaluate import resolve_opponents, resolve_tables
+    from host_trainer.evaluation.evaluate import resolve_opponents, resolve_tables
 
     p = argparse.ArgumentParser(prog="python -m host_trainer.quantize_report")
     p.add_argument("--tables", required=True, help="table file, 'default' or 'expert'")

@@ -29,9 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import decided_pairs, joined_arrays
-from host_trainer.float_policy import FloatPolicy
-from host_trainer.train import ACTION_NAMES
+from host_trainer.evaluation.float_policy import FloatPolicy
+from host_trainer.training.train import ACTION_NAMES
+from sim.engine_team import decided_pairs, joined_arrays
 
 
 def deviation_report(reference: np.ndarray, decided: dict[str, np.ndarray]) -> dict[str, Any]:
@@ -63,7 +63,7 @@ def deviation_report(reference: np.ndarray, decided: dict[str, np.ndarray]) -> d
 def compare(reference_tables: bytes, tables: dict[str, bytes], opponents: list[str],
             matches: int, seed: int, seconds: float | None) -> dict[str, Any]:
     """Play the reference team against each opponent, then every table decides on its states."""
-    from host_trainer.evaluate import play_evaluation
+    from host_trainer.evaluation.evaluate import play_evaluation
 
     logs = [play_evaluation(reference_tables, o, matches, seed, seconds).log for o in opponents]
     a = joined_arrays(logs)
@@ -97,7 +97,7 @@ def format_report(report: dict[str, Any]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from host_trainer.evaluate import resolve_opponents, resolve_tables
+    from host_trainer.evaluation.evaluate import resolve_opponents, resolve_tables
 
     ap = argparse.ArgumentParser(prog="python -m host_trainer.policy_diff",
                                  description=__doc__.split("\n\n")[0])

@@ -51,8 +51,8 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.engine_team import TABLES_PREFIX, DecisionLog, decided_pairs, expert_tables
-from host_trainer.match_pool import OpponentNumbers, mean_ci95, merge, plan, play_plan
+from host_trainer.evaluation.match_pool import OpponentNumbers, mean_ci95, merge, plan, play_plan
+from sim.engine_team import TABLES_PREFIX, DecisionLog, decided_pairs, expert_tables
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
 SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}  # = attempts.SKILLS
@@ -127,7 +127,7 @@ def _check_run(matches: int, seconds: float | None) -> float:
 
 def opponent_metrics(tables: bytes, n: OpponentNumbers) -> dict[str, Any]:
     """The JSON metrics of one opponent (module docstring) from its matches' numbers."""
-    from host_trainer.attempts import SKILLS
+    from host_trainer.evaluation.attempts import SKILLS
 
     score = n.score
     b = score.shape[0]
@@ -207,8 +207,8 @@ def prediction_accuracy(tables: bytes, log: DecisionLog) -> float | None:
         t = read_tables(tables)
         if sum(s.shape[0] for s in t.pnn_samples) == 0:
             return None  # nothing to predict with
-        from host_trainer.float_policy import pnn_from_tables
-        from host_trainer.pnn import joint_states
+        from host_trainer.evaluation.float_policy import pnn_from_tables
+        from host_trainer.method.pnn import joint_states
 
         x = joint_states(a["states"])
         pred = pnn_from_tables(tables).predict(x.reshape(-1, x.shape[-1])).reshape(acts.shape)
@@ -271,8 +271,8 @@ def main_eval(args: argparse.Namespace) -> int:
     tables = resolve_tables(args.tables)
     opponents = resolve_opponents(args.opponent)
     if args.quantize_report:
-        from host_trainer.float_policy import FloatPolicy
-        from host_trainer.quantize_report import agreement_report
+        from host_trainer.evaluation.float_policy import FloatPolicy
+        from host_trainer.evaluation.quantize_report import agreement_report
 
         out: dict[str, Any] = {"tables_sha256": hashlib.sha256(tables).hexdigest(),
                                "matches": args.matches, "seed": args.seed,

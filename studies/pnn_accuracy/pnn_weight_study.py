@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from host_trainer.pnn import N_ACTIONS
-from host_trainer.pnn_study import engine_accuracy, load_logs, rows
+from host_trainer.method.pnn import N_ACTIONS
+from studies.pnn_accuracy.pnn_study import engine_accuracy, load_logs, rows
 
 WS = [1.0, 0.5, 0.25, 0.1, 0.05, 0.0]
 SIGMAS = [0.03, 0.05, 0.1, 0.2, 0.3]

@@ -23,12 +23,17 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.config import TrainConfig
-from host_trainer.evaluate import TIERS, play_opponents, resolve_opponents, table1_markdown
-from host_trainer.export import atomic_write, export_state, load_run, tables_from_state
-from host_trainer.float_policy import FloatPolicy
-from host_trainer.plots import load_metrics, write_plots
-from host_trainer.quantize_report import agreement_report, format_report
+from host_trainer.evaluation.evaluate import (
+    TIERS,
+    play_opponents,
+    resolve_opponents,
+    table1_markdown,
+)
+from host_trainer.evaluation.float_policy import FloatPolicy
+from host_trainer.evaluation.plots import load_metrics, write_plots
+from host_trainer.evaluation.quantize_report import agreement_report, format_report
+from host_trainer.method.config import TrainConfig
+from host_trainer.training.export import atomic_write, export_state, load_run, tables_from_state
 
 REPLAY_FRAMES = 6000  # frames kept in the HTML replay (a full match has 36,000)
 TRAIN_LOG = "train_command.json"
@@ -46,7 +51,7 @@ PAPER_TABLE1 = {  # the paper's Table 1 (real robots), %: prediction, clear, int
 
 def untrained_tables(cfg: TrainConfig) -> bytes:
     """The tables of `cfg` at trial 0 (initial q, empty PNN), exported as a run is."""
-    from host_trainer.rollout import Learner
+    from host_trainer.training.rollout import Learner
 
     learner = Learner(cfg)
     data, _ = tables_from_state(cfg, learner.fq.q, learner.pnn)
@@ -91,7 +96,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
     """Build the report directory (see the module docstring); returns report.md's path.
     `references` = the opponents the two references play ('' = none); `command` = the
     command line that made the report (shown on the page)."""
-    from host_trainer.report_html import report_page
+    from host_trainer.evaluation.report_html import report_page
     from sim.render import render_png
     from sim.replay_html import write_replay
 
@@ -155,7 +160,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
 
 
 def _default_tables() -> bytes:
-    from host_trainer.evaluate import resolve_tables
+    from host_trainer.evaluation.evaluate import resolve_tables
 
     return resolve_tables("default")
 

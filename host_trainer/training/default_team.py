@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-CONFIGS = Path(__file__).resolve().parent / "configs"
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 
 
 @dataclass(frozen=True)
@@ -76,8 +76,8 @@ def run_lock(run_dir: Path) -> Iterator[None]:
 
 def train_probe(config_path: str, out_dir: str) -> dict[str, Any]:
     """Train (or resume, or only load a finished) probe run; its trials and wall time."""
-    from host_trainer.config import TrainConfig
-    from host_trainer.train import CHECKPOINT, run_training
+    from host_trainer.method.config import TrainConfig
+    from host_trainer.training.train import CHECKPOINT, run_training
 
     cfg = TrainConfig.from_toml(config_path)
     start = time.perf_counter()
@@ -158,7 +158,7 @@ def build_default_team(out_dir: str | Path, jobs: int | None = None, install: bo
                        log: Any = sys.stderr) -> dict[str, Any]:
     """Steps 1-3 of the module docstring; the summary (also written to team.json)."""
     from engine_c.rules import LEARNED_RULES_PATH
-    from host_trainer.export import atomic_write, export_safe
+    from host_trainer.training.export import atomic_write, export_safe
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -190,7 +190,7 @@ def install_learned_rules(text: str) -> dict[str, Any]:
     """Write engine_c/data/learned.rules and the default.bin compiled from it."""
     from engine_c.make_default import DEFAULT_PATH, default_table_bytes
     from engine_c.rules import LEARNED_RULES_PATH, compile_rules, expert_text
-    from host_trainer.export import atomic_write
+    from host_trainer.training.export import atomic_write
 
     compile_rules(text, base=compile_rules(expert_text()))  # RuleError before any write
     atomic_write(LEARNED_RULES_PATH, text.encode())

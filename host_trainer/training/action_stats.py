@@ -87,7 +87,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from host_trainer.fql import N_ACTIONS, N_RULES
+from host_trainer.method.fql import N_ACTIONS, N_RULES
 
 BASELINE = N_ACTIONS
 """Column of the policy's own decisions; columns 0..5 are the probes of actions 1..6."""

@@ -19,17 +19,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from host_trainer.fql import (
+from host_trainer.method.fql import (
     FuzzyQ,
     bell_memberships,
     inferred_action,
     nearest_action,
     rule_strengths,
 )
-from host_trainer.pnn import PNN, joint_states
+from host_trainer.method.pnn import PNN, joint_states
 
 if TYPE_CHECKING:
-    from host_trainer.export import RunState
+    from host_trainer.training.export import RunState
 
 
 @dataclass
@@ -80,7 +80,7 @@ class FloatPolicy:
 
     @classmethod
     def from_run(cls, run_dir: str | Path, compact: bool = False) -> FloatPolicy:
-        from host_trainer.export import load_run, policy_pnn
+        from host_trainer.training.export import load_run, policy_pnn
 
         run = load_run(run_dir)
         return cls.from_state(run, policy_pnn(run)[0], compact)  # the PNN the export writes

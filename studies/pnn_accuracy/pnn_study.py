@@ -47,15 +47,15 @@ from pathlib import Path
 
 import numpy as np
 
-from host_trainer.engine_team import decided_pairs
-from host_trainer.float_policy import FixedLossPNN, FloatPolicy, pnn_from_tables
-from host_trainer.pnn import N_ACTIONS, PNN, joint_states, states_from_joint
+from host_trainer.evaluation.float_policy import FixedLossPNN, FloatPolicy, pnn_from_tables
+from host_trainer.method.pnn import N_ACTIONS, PNN, joint_states, states_from_joint
+from sim.engine_team import decided_pairs
 
 
 def record(tables_path: Path, opponent: str, matches: int, seconds: float, seeds: list[int],
            out_dir: Path) -> None:
     """Play and save one decision log per seed (see the module docstring)."""
-    from host_trainer.evaluate import play_evaluation
+    from host_trainer.evaluation.evaluate import play_evaluation
 
     tables = tables_path.read_bytes()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -89,9 +89,9 @@ def record_rewards(run_dir: Path, opponent: str, trials: int, temperature: float
     import dataclasses
 
     import engine_c
-    from host_trainer import rollout
-    from host_trainer.export import load_run
-    from host_trainer.rollout import Learner, run_trial
+    from host_trainer.training import rollout
+    from host_trainer.training.export import load_run
+    from host_trainer.training.rollout import Learner, run_trial
 
     run = load_run(run_dir)
     cfg = dataclasses.replace(run.config, pnn_add_stride=1)  # the whole stream is offered
@@ -180,7 +180,7 @@ def stride_study(tables_path: Path, stream_path: Path, test: list[Path], strides
     factor_sets: list[tuple[str, np.ndarray]] = [("h*l", base.losses()),
                                                  ("h", np.ones(N_ACTIONS))]
     if reward_mean is not None:
-        from host_trainer.pnn import loss_from_reward
+        from host_trainer.method.pnn import loss_from_reward
 
         factor_sets.append(("h*l(lambda2=0.1)", loss_from_reward(reward_mean, 1.0, 0.1)))
     results: list[dict[str, object]] = []
@@ -348,7 +348,7 @@ def study(tables_path: Path, train: list[Path], test: list[Path], sigmas: list[f
         ("h*l", base.losses(), None), ("h", ones, None),
         ("none", ones, np.ones(N_ACTIONS, dtype=np.int64))]
     if reward_mean is not None:
-        from host_trainer.pnn import loss_from_reward
+        from host_trainer.method.pnn import loss_from_reward
 
         for l2 in (0.1, 0.01):
             factor_sets.append((f"h*l(lambda2={l2})", loss_from_reward(reward_mean, 1.0, l2),
@@ -483,7 +483,7 @@ def main(argv: list[str] | None = None) -> None:
     elif a.cmd == "strides":
         rm = None
         if a.run is not None:
-            from host_trainer.export import load_run
+            from host_trainer.training.export import load_run
 
             rm = load_run(a.run).pnn.reward_mean
         res = stride_study(a.tables, a.stream, a.test, a.strides, a.thresholds, a.sigmas,
@@ -493,7 +493,7 @@ def main(argv: list[str] | None = None) -> None:
     elif a.cmd == "study":
         rm = None
         if a.run is not None:
-            from host_trainer.export import load_run
+            from host_trainer.training.export import load_run
 
             rm = load_run(a.run).pnn.reward_mean
         study(a.tables, a.train, a.test, a.sigmas, a.strides, a.json, rm,

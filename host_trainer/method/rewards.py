@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host_trainer.success import OWNER_NOBODY, OWNER_THEM, OWNER_US, Evidence, next_owner
-from sim import field
+from engine_c import field
+from host_trainer.method.success import OWNER_NOBODY, OWNER_THEM, OWNER_US, Evidence, next_owner
 
 OWN_GOAL = np.array([-field.HALF_LENGTH, 0.0])
 OPP_GOAL = np.array([field.HALF_LENGTH, 0.0])

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from host_trainer.config import TrainConfig
-from host_trainer.parallel import PNNState, WorkerCore, resolve_workers
+from host_trainer.method.config import TrainConfig
+from host_trainer.training.parallel import PNNState, WorkerCore, resolve_workers
 
 MISSING = ("Ray is not installed: --ray needs the optional 'cluster' extra "
            "(pip install 'mirosot-masrl[cluster]', i.e. ray>=2.9)")

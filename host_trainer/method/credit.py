@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from host_trainer.fql import Decision, FuzzyQ, Traces, td_delta
+from host_trainer.method.fql import Decision, FuzzyQ, Traces, td_delta
 
 
 @dataclass

@@ -39,8 +39,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from host_trainer.bench import machine
-from host_trainer.config import TrainConfig
+from host_trainer.method.config import TrainConfig
+from host_trainer.training.bench import machine
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
 SUCCESS_NAMES = ("clear", "intercept", "shoot", "pass")
@@ -166,7 +166,7 @@ def train_variant(cfg: TrainConfig, run_dir: Path, timing_path: Path) -> dict[st
     """Train `cfg` into run_dir, resuming its checkpoint if there is one; returns the
     timing: wall and CPU seconds and decision steps of the trials timed (all of them
     unless a resume lost the time of trials played before a kill)."""
-    from host_trainer.train import make_trainer
+    from host_trainer.training.train import make_trainer
 
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "config.json").write_text(json.dumps(cfg.to_dict(), indent=1))
@@ -209,7 +209,7 @@ def evaluate_tables(tables: bytes, vdir: Path, matches: int, seed: int, seconds:
                     quiet: bool = True) -> dict[str, Any]:
     """host_trainer.evaluate's metrics per tier, each tier cached in vdir/eval_<tier>.json
     (keyed by the tables' hash and the evaluation settings)."""
-    from host_trainer.evaluate import play_evaluation
+    from host_trainer.evaluation.evaluate import play_evaluation
 
     sha = hashlib.sha256(tables).hexdigest()
     key = {"tables_sha256": sha, "matches": matches, "seed": seed, "seconds": seconds}
@@ -236,7 +236,7 @@ def evaluate_tables(tables: bytes, vdir: Path, matches: int, seed: int, seconds:
 def run_variant(v: Variant, base: TrainConfig, out: Path, matches: int, seed: int,
                 seconds: float, quiet: bool = True) -> dict[str, Any]:
     """Train, export and evaluate one variant (each step skipped if already done)."""
-    from host_trainer.export import atomic_write, export_tables
+    from host_trainer.training.export import atomic_write, export_tables
 
     cfg = v.config(base)
     vdir = out / v.name
@@ -264,7 +264,7 @@ def run_variant(v: Variant, base: TrainConfig, out: Path, matches: int, seed: in
 def run_expert(out: Path, matches: int, seed: int, seconds: float,
                quiet: bool = True) -> dict[str, Any]:
     """The expert rule base's tables on the same matches (no training)."""
-    from host_trainer.engine_team import expert_tables
+    from sim.engine_team import expert_tables
 
     vdir = out / "expert"
     vdir.mkdir(parents=True, exist_ok=True)

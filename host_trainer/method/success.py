@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim import field
+from engine_c import field
 
 SHOOT, DRIBBLE, PASS, INTERCEPT, CLEAR, MARK = 1, 2, 3, 4, 5, 6
 SHOT_MIN_SPEED = 300.0  # mm/s: slower balls are not shots

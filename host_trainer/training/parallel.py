@@ -37,12 +37,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from host_trainer.checkpoint import load_checkpoint, rng_from_state, rng_state
-from host_trainer.config import TrainConfig
-from host_trainer.pnn import COUNT_MAX, N_ACTIONS
-from host_trainer.rollout import Learner, TrialStats, run_trial
-from host_trainer.sharing import share_q, sharing_due
-from host_trainer.train import (
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.pnn import COUNT_MAX, N_ACTIONS
+from host_trainer.method.sharing import share_q, sharing_due
+from host_trainer.training.checkpoint import load_checkpoint, rng_from_state, rng_state
+from host_trainer.training.rollout import Learner, TrialStats, run_trial
+from host_trainer.training.train import (
     CHECKPOINT,
     Trainer,
     _sum_stats,
