@@ -164,6 +164,15 @@ class TrainConfig:
     """The last fraction of the trials always plays the last tier."""
     eval_period: int = 10
     """Trials per evaluation period (metrics rows, promotion checks)."""
+    eval_games: int = 0
+    """The paper's evaluation protocol (Sect. 4: every 500 trials, 5 games of 5 min against
+    the training opponent): at the end of every evaluation period the current tables are
+    exported and this many games of `eval_game_seconds` are played by the C engine against
+    the period's opponent, as `mirosot eval` plays them (greedy, no learning); the metrics
+    row then carries `eval_*` keys and the Fig. 7-11 plots are drawn from them. 0 = none
+    (the rows hold the training play only)."""
+    eval_game_seconds: float = 300.0
+    """Match seconds of each evaluation game (the paper: 5 min)."""
     checkpoint_period: int = 5
     """A checkpoint every this many trials (and at the end)."""
     workers: int = 0
@@ -185,7 +194,7 @@ class TrainConfig:
                 "eval_period": (1, None), "checkpoint_period": (1, None),
                 "workers": (0, 4096), "selfplay_period": (1, None),
                 "warm_start_trials": (0, None), "pnn_add_stride": (1, 10000),
-                "explore_hold": (1, 10000)}  # fmt: skip
+                "explore_hold": (1, 10000), "eval_games": (0, 4096)}  # fmt: skip
         for name, (low, high) in ints.items():
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int):
@@ -210,7 +219,7 @@ class TrainConfig:
                   "w_role_active": (0.0, None, True), "w_role_helper": (0.0, None, False),
                   "w_action_success": (0.0, None, True), "w_action_fail": (0.0, None, True),
                   "w_possession": (0.0, None, True), "w_no_possession": (0.0, None, True),
-                  "promote_win_rate": (0.0, 1.0, True),
+                  "promote_win_rate": (0.0, 1.0, True), "eval_game_seconds": (0.0, 600.0, False),
                   "final_tier_fraction": (0.0, 1.0, True)}  # fmt: skip
         for name, (low, high, closed_low) in floats.items():
             v = getattr(self, name)
@@ -251,6 +260,14 @@ class TrainConfig:
         if self.probe_rate > 0.0 and self.workers != 1:
             raise ValueError("probe_rate > 0 needs workers = 1 (parallel workers do not "
                              f"exchange the probe statistics), got workers {self.workers}")
+        if self.eval_games > 0 and "self" in self.curriculum:
+            raise ValueError("eval_games > 0 needs scripted or expert opponents: a 'self' "
+                             "opponent's frozen tables are not an evaluation opponent")
+        sync = self.sharing_period if self.sharing_period > 0 else self.checkpoint_period
+        if self.eval_games > 0 and self.eval_period % sync:
+            raise ValueError(f"eval_period must be a multiple of {sync} with eval_games > 0: "
+                             "parallel workers merge their tables at policy sharing (or at "
+                             "checkpoints with sharing off), and the games play merged tables")
         if self.pnn_loss_min > self.pnn_loss_max:
             raise ValueError(f"pnn_loss_min must be <= pnn_loss_max ({self.pnn_loss_max}), "
                              f"got {self.pnn_loss_min}")

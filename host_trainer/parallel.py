@@ -46,9 +46,7 @@ from host_trainer.train import (
     CHECKPOINT,
     Trainer,
     _sum_stats,
-    metrics_row,
     trial_seeds,
-    write_metrics,
 )
 
 PNNState = dict[str, np.ndarray]
@@ -491,11 +489,7 @@ class ParallelTrainer(Trainer):
         if synced:
             self.synchronise(share=sharing_due(self.trial, cfg.sharing_period))
         if self.trial % cfg.eval_period == 0 or self.trial == cfg.trials:
-            row = metrics_row(self.period, self.trial, tier, lr, temp, self.period_trials)
-            row["promoted"] = self.curriculum.evaluate(row["win_rate"])
-            self.rows.append(row)
-            self.period, self.period_trials = {}, 0
-            write_metrics(self.out, self.rows)
+            self.close_period(tier, lr, temp)  # evaluation games on the merged tables
         if synced and (self.checkpoint_pending or self.trial == cfg.trials):
             self.save()
             self.checkpoint_pending = False

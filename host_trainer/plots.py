@@ -4,7 +4,9 @@ Fig. 7 prediction accuracy, Fig. 8 score difference (goal difference per match),
 Fig. 9 possession share, Fig. 10 share of time with the ball in the opponent half,
 Fig. 11 success rates of clear / intercept / shoot / pass. The x axis is the trial
 count at the end of each evaluation period; the tier trained against is marked.
-Undefined values (null in metrics.json) are gaps.
+Undefined values (null in metrics.json) are gaps. A run with the paper's evaluation
+games (TrainConfig.eval_games) is plotted from those games' `eval_*` numbers, as the
+paper's figures are; a run without them from its training play.
 """
 
 from __future__ import annotations
@@ -58,6 +60,16 @@ def _value(row: dict[str, Any], key: str) -> float:
     return float("nan") if v is None or isinstance(v, str) else float(v)
 
 
+def from_games(rows: list[dict[str, Any]]) -> bool:
+    """Whether the run played the paper's evaluation games (then the figures use them)."""
+    return any(r.get("eval_games") for r in rows)
+
+
+def plotted_key(rows: list[dict[str, Any]], key: str) -> str:
+    """The metrics key a figure draws for `key`: its evaluation-game twin when there is one."""
+    return f"eval_{key}" if from_games(rows) else key
+
+
 def write_plots(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Path]:
     """Write the five PNGs into out_dir; returns their paths."""
     import matplotlib
@@ -69,16 +81,18 @@ def write_plots(rows: list[dict[str, Any]], out_dir: str | Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     x = [_value(r, "trial") for r in rows]
     tiers = [str(r.get("tier", "")) for r in rows]
+    source = (f"evaluation games ({rows[-1]['eval_games']} x {rows[-1]['eval_game_seconds']:g} s)"
+              if from_games(rows) else "training play")
     paths = []
     for name, (title, keys, ylabel) in FIGURES.items():
         fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
         for key in keys:
-            ax.plot(x, [_value(r, key) for r in rows], marker="o",
+            ax.plot(x, [_value(r, plotted_key(rows, key)) for r in rows], marker="o",
                     label=key.removeprefix("success_"))
         for i in range(1, len(rows)):  # where the curriculum moved on
             if tiers[i] != tiers[i - 1]:
                 ax.axvline(x[i - 1], color="grey", linestyle=":", linewidth=1)
-        ax.set_title(title)
+        ax.set_title(f"{title}\n({source})", fontsize=10)
         ax.set_xlabel(f"trials (tiers: {' > '.join(dict.fromkeys(tiers))})")
         ax.set_ylabel(ylabel)
         if ylabel.startswith("share"):

@@ -23,7 +23,7 @@ import html
 import math
 from typing import Any
 
-from host_trainer.plots import FIGURES
+from host_trainer.plots import FIGURES, from_games, plotted_key
 
 CSS = """
 :root{--fg:#1d232a;--muted:#5b6570;--line:#d5dbe1;--band:#f3f6f8;--ours:#0b5cad;
@@ -196,7 +196,8 @@ def _value(row: dict[str, Any], key: str) -> float | None:
 
 def figure_numbers(rows: list[dict[str, Any]], keys: list[str], share: bool) -> str:
     """The figure's points as a table: trial, tier, one column per curve."""
-    head = "".join(f"<th>{esc(k.removeprefix('success_'))}{' %' if share else ''}</th>"
+    unit = " %" if share else ""
+    head = "".join(f"<th>{esc(k.removeprefix('eval_').removeprefix('success_'))}{unit}</th>"
                    for k in keys)
     body = []
     for r in rows:
@@ -220,14 +221,20 @@ def _trend(rows: list[dict[str, Any]], key: str, share: bool) -> str:
 
 def curves_section(rows: list[dict[str, Any]], figures: list[str]) -> list[str]:
     matches = sorted({int(r.get("matches", 0) or 0) for r in rows})
+    source = (f"the evaluation games at its end ({rows[-1]['eval_games']} games of "
+              f"{rows[-1]['eval_game_seconds']:g} s against the period's opponent, the C "
+              "engine on the tables of that moment, as the paper's Sect. 4)"
+              if from_games(rows) else "its training play")
     out = [f'<p class="muted">One point per evaluation period of training ({len(rows)} '
            f"periods; training matches per period: {', '.join(map(str, matches))}), from "
-           "the run's metrics.json; the x axis is the trial count at the end of the "
-           "period, dotted lines mark a curriculum step.</p>"]
+           f"{source}, in the run's metrics.json; the x axis is the trial count at the end "
+           "of the period, dotted lines mark a curriculum step.</p>"]
     for name in figures:
-        title, keys, ylabel = FIGURES[name]
+        title, plain, ylabel = FIGURES[name]
+        keys = [plotted_key(rows, k) for k in plain]  # the evaluation games' when played
         share = ylabel.startswith("share")
-        trend = "; ".join(f"{k.removeprefix('success_')}: {_trend(rows, k, share)}"
+        trend = "; ".join(f"{k.removeprefix('eval_').removeprefix('success_')}: "
+                          f"{_trend(rows, k, share)}"
                           for k in keys) if len(keys) > 1 else _trend(rows, keys[0], share)
         out.append(f'<figure id="{esc(name.split("_")[0])}"><img src="{esc(name)}" '
                    f'alt="{esc(title)}" width="640" height="400" loading="lazy">'

@@ -205,14 +205,45 @@ class Trainer:
         if cfg.pnn_relabel_period and self.trial % cfg.pnn_relabel_period == 0:
             self.learner.pnn.relabel(self.learner.preferred)
         if self.trial % cfg.eval_period == 0 or self.trial == cfg.trials:
-            row = metrics_row(self.period, self.trial, tier, lr, temp, self.period_trials)
-            row["promoted"] = self.curriculum.evaluate(row["win_rate"])
-            self.rows.append(row)
-            self.period, self.period_trials = {}, 0
-            write_metrics(self.out, self.rows)
+            self.close_period(tier, lr, temp)
         if self.trial % cfg.checkpoint_period == 0 or self.trial == cfg.trials:
             self.save()
         return stats
+
+    def close_period(self, tier: str, lr: float, temp: float) -> None:
+        """The evaluation period's metrics row (with the paper's evaluation games when
+        `eval_games` > 0), the promotion check on its training win rate, metrics files."""
+        row = metrics_row(self.period, self.trial, tier, lr, temp, self.period_trials)
+        if self.cfg.eval_games:
+            row.update(self.evaluation_games(tier))
+        row["promoted"] = self.curriculum.evaluate(row["win_rate"])
+        self.rows.append(row)
+        self.period, self.period_trials = {}, 0
+        write_metrics(self.out, self.rows)
+
+    def evaluation_games(self, tier: str) -> dict[str, Any]:
+        """The paper's protocol (Sect. 4): the current tables, exported as `mirosot export`
+        does, play `eval_games` games of `eval_game_seconds` against `tier` on the C engine,
+        greedy; seeded by (seed, trial), so a resumed run plays the same games."""
+        from host_trainer.evaluate import play_evaluation
+        from host_trainer.export import tables_from_state
+
+        cfg = self.cfg
+        tables, _ = tables_from_state(cfg, self.learner.fq.q, self.learner.pnn)
+        seed = int(np.random.SeedSequence([cfg.seed, self.trial, 7]).generate_state(1)[0])
+        m = play_evaluation(tables, tier, cfg.eval_games, seed, cfg.eval_game_seconds,
+                            workers=cfg.workers).metrics
+        out: dict[str, Any] = {"eval_opponent": tier, "eval_games": cfg.eval_games,
+                               "eval_game_seconds": cfg.eval_game_seconds, "eval_seed": seed}
+        for key in ("goals_for", "goals_against", "goal_diff_per_match", "goal_diff_ci95",
+                    "win_rate", "possession", "ball_in_opponent_half", "decisions"):
+            out[f"eval_{key}"] = m[key]
+        acc = m["prediction_accuracy"]
+        out["eval_prediction_accuracy"] = float("nan") if acc is None else acc
+        for name, rate in m["success"].items():
+            out[f"eval_success_{name}"] = float("nan") if rate is None else rate
+            out[f"eval_attempts_{name}"] = m["attempts"][name]
+        return out
 
     def close(self) -> None:
         """Release the run's resources (worker processes of a parallel run)."""
