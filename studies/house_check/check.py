@@ -41,6 +41,9 @@ RUNS = {  # name: (config file, overrides)
     "quick_w1": ("quick.toml", {**SMALL, "workers": 1}),
     "quick_w2": ("quick.toml", {**SMALL, "workers": 2}),
     "probe": ("probe.toml", {**SMALL, "trials": 2, "workers": 1}),
+    # the paper's evaluation protocol (48072f9): C-engine games at every evaluation period
+    "eval_games_w2": ("quick.toml", {**SMALL, "workers": 2, "eval_games": 2,
+                                     "eval_game_seconds": 5.0}),
     "expert_warm": ("default.toml", {**SMALL, "warm_start_trials": 2, "curriculum": ["tier2"]}),
     "paper_selfplay": ("default.toml", {
         **SMALL, "initial_policy": "zero", "initial_q": 0.0, "warm_start_trials": 0,
