@@ -3,6 +3,12 @@
 Frame (the design's convention): origin at the field centre, +x toward the
 opponent's goal, +y to the left of +x, angles counter-clockwise from +x.
 Lengths in millimetres, masses in grams.
+
+It lives in engine_c, the one package every other one already needs, so that the
+simulator (sim), the trainer and the match computer (firmware_bridge: the range checks
+on vision packets) share one home without the match computer importing the simulator.
+Pure Python, no import of the project; the C engine's own geometry (csrc/geom.h,
+golden/geom.py) is checked against it (tests/test_engine_features.py).
 """
 
 from __future__ import annotations

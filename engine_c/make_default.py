@@ -3,7 +3,7 @@
 
 Run from the repo root: ``.venv/bin/python -m engine_c.make_default``.
 data/learned.rules is written by ``mirosot default-team --install``
-(host_trainer/default_team.py, docs/training.md "The shipped default team"); this
+(host_trainer/tools/default_team.py, docs/training.md "The shipped default team"); this
 module only compiles it, so the firmware build needs no trainer.
 
 The consequents go in as one-hot q values (q_j[a] = 1 for the rule's action, else 0)

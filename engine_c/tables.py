@@ -94,7 +94,7 @@ SKILL_SLOT_NAMES: tuple[str, ...] = SLOT_NAMES + tuple(
     f"reserved{i}" for i in range(len(SLOT_NAMES), g.N_SKILL_PARAMS))
 
 # The engine's own copy of the field (engine_c cannot import sim; a test
-# checks these against sim/field.py).
+# checks these against engine_c/field.py).
 DEFAULT_PARAMS: dict[str, float] = {
     "field_length": 2200.0,
     "field_width": 1800.0,

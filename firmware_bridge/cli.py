@@ -1,4 +1,5 @@
-"""`mirosot play`, `mirosot replay` and `mirosot bench bridge` (docs/onsite.md)."""
+"""`mirosot play`, `mirosot replay`, `mirosot bench bridge` (docs/onsite.md) and
+`mirosot sim serve` (sim-in-the-loop, firmware_bridge/simlink.py)."""
 
 from __future__ import annotations
 
@@ -60,6 +61,19 @@ def register(commands: Any, bench: Any) -> None:
                              "every fault injected on a schedule (firmware_bridge/soak.py)")
     bridge.add_argument("--seed", type=int, default=0, help="the soak's match seed")
     bridge.set_defaults(func=_bench)
+
+    # Sim-in-the-loop lives with the on-site bridge it exercises (firmware_bridge.simlink):
+    # vision out over UDP, radio bytes in over socket://, the world driven by what arrives.
+    # It is a verb of `mirosot sim` (sim/cli.py leaves its verbs at `sim_parser.verbs`), and
+    # absent where the simulator is not installed.
+    sim_parser = commands.choices.get("sim")
+    if sim_parser is not None:
+        from firmware_bridge import simlink
+
+        serve = sim_parser.verbs.add_parser("serve", help="play the world for a match computer: "
+                                            "UDP vision out, radio bytes in over a TCP socket")
+        simlink.add_arguments(serve)
+        serve.set_defaults(func=simlink.run)
 
 
 def _fail(message: str) -> int:
@@ -142,7 +156,7 @@ def _play(args: argparse.Namespace) -> int:
 
 def _replay(args: argparse.Namespace) -> int:
     from firmware_bridge.matchlog import MatchLogError
-    from firmware_bridge.replay import TablesMismatch, table_bytes, verify, write_html
+    from firmware_bridge.replay import TablesMismatch, table_bytes, verify
 
     if not args.verify and args.out is None:
         return _fail("replay needs --verify and/or --out DIR")
@@ -157,6 +171,8 @@ def _replay(args: argparse.Namespace) -> int:
             print(report.summary())
             code = 0 if report.identical else EXIT_DIFFERENT
         if args.out is not None:
+            from firmware_bridge.draw_log import write_html  # the one part that needs sim
+
             path = write_html(args.log, args.out, tables)
             print(f"wrote {path}")
     except (OSError, MatchLogError, TablesMismatch, ValueError) as err:

@@ -27,7 +27,7 @@ def register(commands: Any, bench: Any) -> None:
     _register_bench_train(bench)
     _register_bench_skills(bench)
     _register_export_eval(commands)
-    from host_trainer.evaluation.ablate import register_bench as register_bench_ablations
+    from host_trainer.tools.ablate import register_bench as register_bench_ablations
 
     register_bench_ablations(bench)
 
@@ -36,7 +36,7 @@ def _train(args: argparse.Namespace) -> int:
     import sys
 
     from host_trainer.method.config import TrainConfig
-    from host_trainer.training.train import run_training
+    from host_trainer.training.run import run_training
 
     try:
         cfg = TrainConfig.from_toml(args.config)
@@ -56,7 +56,7 @@ def _train(args: argparse.Namespace) -> int:
 
 class _TrainLog:
     """Appends this invocation of `mirosot train` to the run's train_command.json
-    (host_trainer.report.TRAIN_LOG): the command, when it started, its wall-clock seconds
+    (host_trainer.tools.report.TRAIN_LOG): the command, when it started, its wall-clock seconds
     and the trials done at its end - if the training finished."""
 
     def __init__(self, out: str, command: str) -> None:
@@ -78,7 +78,7 @@ class _TrainLog:
         import json
         import time
 
-        from host_trainer.evaluation.report import TRAIN_LOG, train_log
+        from host_trainer.tools.report import TRAIN_LOG, train_log
 
         if exc[0] is not None or self.trials is None:
             return
@@ -94,7 +94,7 @@ def _default_team(args: argparse.Namespace) -> int:
     import sys
 
     from engine_c.tables import TableError
-    from host_trainer.training.default_team import build_default_team
+    from host_trainer.tools.default_team import build_default_team
 
     try:
         summary = build_default_team(args.out, jobs=args.jobs, install=args.install)
@@ -109,7 +109,7 @@ def _default_team(args: argparse.Namespace) -> int:
     return 0
 
 
-# --- export, eval, report (host_trainer/export.py, evaluate.py, report.py) ---------------
+# --- export, eval, report (host_trainer/tools/export.py, evaluate.py, report.py) ---------------
 
 def _register_export_eval(commands: Any) -> None:
     ex = commands.add_parser("export", help="write a run's learned tables for the engine")
@@ -122,7 +122,8 @@ def _register_export_eval(commands: Any) -> None:
                       help="greedy consequents as a one-hot q-max vote, as the expert rules play")
     form.add_argument("--safe", action="store_true",
                       help="the expert rules, changed only where the run's probes show another "
-                           "action better (host_trainer/action_stats.py); played as --vote")
+                           "action better (host_trainer/training/action_stats.py); played as "
+                           "--vote")
     ex.add_argument("--confidence", type=float,
                     help="--safe: family-wise confidence of the changes (default 0.95)")
     ex.add_argument("--pool", action="append", metavar="RUN",
@@ -187,7 +188,7 @@ def _export(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from engine_c.tables import TableError
-    from host_trainer.training.export import (
+    from host_trainer.tools.export import (
         atomic_write,
         export_safe,
         export_tables,
@@ -246,7 +247,7 @@ def _report(args: argparse.Namespace) -> int:
     import sys
 
     from engine_c.tables import TableError
-    from host_trainer.evaluation.report import write_report
+    from host_trainer.tools.report import write_report
 
     try:
         path = write_report(args.run, args.out, matches=args.matches, seconds=args.seconds,
@@ -280,7 +281,7 @@ def _record(out: Any, name: str, result: dict[str, Any], markdown_text: str) -> 
     (out / f"{name}.md").write_text(markdown_text)
 
 
-# --- bench skills (host_trainer/scenarios.py) ---------------------------------------------
+# --- bench skills (host_trainer/evaluation/scenarios.py) -----------------------------------
 
 def _register_bench_skills(bench: Any) -> None:
     b = bench.add_parser("skills", help="skill scenario suite: success rate, median time")
@@ -313,7 +314,7 @@ def _bench_skills(args: argparse.Namespace) -> int:
     return 0
 
 
-# --- bench train (host_trainer/bench.py) ---------------------------------------------------
+# --- bench train (host_trainer/training/bench.py) ------------------------------------------
 
 def _register_bench_train(bench: Any) -> None:
     b = bench.add_parser("train", help="training throughput (decision steps/s, match "

@@ -35,8 +35,6 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from sim.bench import cpu_model
-
 # Arguments of a quick run: each bench at a smoke size (the whole set in 40 s on a quiet
 # 2-core machine, 90 s loaded). A bench not listed runs with its own --quick if it has one,
 # else it is skipped in a quick run (its defaults may take long).
@@ -138,6 +136,8 @@ def machine() -> dict[str, Any]:
     except metadata.PackageNotFoundError:
         numpy_version = None
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
+    from sim.bench import cpu_model  # here, not at import: a match computer may lack sim
+
     return {
         "cpu_model": cpu_model(),
         "cores": os.cpu_count(),

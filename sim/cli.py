@@ -42,14 +42,9 @@ def register(commands: Any, bench: Any) -> None:
     tiers.add_argument("--json", action="store_true", help="print JSON instead of a table")
     tiers.set_defaults(func=_tiers)
 
-    # Sim-in-the-loop lives with the on-site bridge it exercises (firmware_bridge.simlink):
-    # vision out over UDP, radio bytes in over socket://, the world driven by what arrives.
-    from firmware_bridge import simlink
-
-    serve = verbs.add_parser("serve", help="play the world for a match computer: UDP vision "
-                             "out, radio bytes in over a TCP socket")
-    simlink.add_arguments(serve)
-    serve.set_defaults(func=simlink.run)
+    # `mirosot sim serve` (sim-in-the-loop) is added here by firmware_bridge/cli.py, which owns
+    # it: sim never imports the on-site package (docs/architecture.md)
+    sim.verbs = verbs  # type: ignore[attr-defined]
 
     sim_bench = bench.add_parser("sim", help="simulator speed: physics, matches, scaling with B")
     sim_bench.add_argument("--json", action="store_true", help="print only the JSON object")

@@ -119,7 +119,7 @@ class SimConfig:
                 f"robots_per_team must be {field.ROBOTS_PER_TEAM} (5 vs 5 rules and array "
                 f"shapes), got {self.robots_per_team}"
             )
-        # Goals, areas and marks keep their sim.field sizes; another field size is
+        # Goals, areas and marks keep their engine_c.field sizes; another field size is
         # accepted only if all of them still fit (which also means it holds a robot).
         min_length = 2.0 * (
             field.FREE_BALL_MARK_X + field.FREE_BALL_ROBOT_DISTANCE + field.ROBOT_SIZE

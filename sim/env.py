@@ -12,7 +12,7 @@ this module, so the simulator works without it.
     the τ constants of `tables`, default the packaged tables) from team 0's noisy
     vision frame, with the ball as the engine's step estimates it (the last sighting
     and the filtered velocity, `engine_c.BallFilters`) -- the same inputs the trainer
-    gives it (host_trainer/rollout.py), so a policy sees here what it saw in training
+    gives it (host_trainer/training/rollout.py), so a policy sees here what it saw in training
     and what it will see on site. Order: s1 ball position, s2 ball direction of motion,
     s3 competition, s4 cooperation, s5 own position, s6 kick target. An agent that
     vision did not see this frame gets all zeros (the engine's rule).

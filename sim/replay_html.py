@@ -23,7 +23,7 @@ ACTION_NAMES = ["", "shoot", "dribble", "pass", "intercept", "clear", "mark"]
 
 
 def field_geometry() -> dict[str, Any]:
-    """The field constants the page draws with (all from sim.field)."""
+    """The field constants the page draws with (all from engine_c.field)."""
     return {
         "half_length": field.HALF_LENGTH,
         "half_width": field.HALF_WIDTH,

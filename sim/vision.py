@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
@@ -24,8 +24,18 @@ from sim.streams import MatchStreams
 _NORMALS_PER_TEAM = 2 * 5 * 2 + 2 * 5 + 2
 _UNIFORMS_PER_TEAM = 2 * 5 + 1
 
-if TYPE_CHECKING:
-    from sim.world import World
+
+class TrueWorld(Protocol):
+    """What the camera sees of `sim.world.World` (named here, so vision does not import
+    the world that imports it)."""
+
+    batch: int
+    robots: np.ndarray  # (B, 2, 5, 3) x, y, heading
+    ball_pos: np.ndarray  # (B, 2)
+
+    def team_sign(self, team: int) -> np.ndarray: ...
+
+    def game_state_codes(self, team: int) -> np.ndarray: ...
 
 
 @dataclass
@@ -108,7 +118,7 @@ class VisionModel:
         self._count = 0
         self.streams.reset()
 
-    def _remember(self, world: World) -> tuple[np.ndarray, np.ndarray]:
+    def _remember(self, world: TrueWorld) -> tuple[np.ndarray, np.ndarray]:
         """Store the current truth; return the one `latency_frames` old (or the oldest)."""
         depth = self._robots.shape[0]
         if world.batch != self.batch:
@@ -124,7 +134,7 @@ class VisionModel:
         old = (slot + 1) % depth  # the oldest entry is latency_frames behind
         return self._robots[old], self._ball[old]
 
-    def observe(self, world: World) -> tuple[VisionFrame, VisionFrame]:
+    def observe(self, world: TrueWorld) -> tuple[VisionFrame, VisionFrame]:
         """(team 0's view, team 1's view) of the world now, with noise, latency, drop-outs.
 
         Each team has its own camera, so the two views draw independent noise.

@@ -1,4 +1,4 @@
-"""host_trainer.default_team (`mirosot default-team`): the shipped default team from
+"""host_trainer.tools.default_team (`mirosot default-team`): the shipped default team from
 committed probe configs. Tried: tiny probe runs through the whole pipeline (with the
 thresholds lowered so that rules change), a second call that only loads the finished
 runs, --install into a temporary engine_c/data, and refusals (no probe configs, --jobs 0,
@@ -16,8 +16,8 @@ import pytest
 import engine_c
 from engine_c import make_default, rules
 from engine_c.tables import read_tables
-from host_trainer.training import default_team
-from host_trainer.training.default_team import Probe, build_default_team, install_learned_rules
+from host_trainer.tools.default_team import Probe, build_default_team, install_learned_rules
+from host_trainer.tools import default_team
 
 TINY = """seed = {seed}
 matches = 2
@@ -129,8 +129,7 @@ def test_cli_reports_a_bad_jobs_count(tmp_path: Path, capsys: pytest.CaptureFixt
 def test_shipped_default_is_the_expert_rules_with_the_learned_changes() -> None:
     """default.bin differs from the expert tables only in the learned rules' consequents
     (and their one-hot q rows); the trainer's baselines stay the expert rule base."""
-    from host_trainer.training.export import expert_consequents
-    from sim.engine_team import expert_tables
+    from sim.engine_team import expert_consequents, expert_tables
 
     shipped, expert = read_tables(engine_c.default_tables()), read_tables(expert_tables())
     changed = [j for j, _, _ in make_default.learned_changes()]

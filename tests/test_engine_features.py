@@ -40,7 +40,7 @@ DEFAULT_PARAMS = FeatureParams(Q, Q, Q, Q, Q, Q, Q, Q, Q, 150 * Q, 600 * Q, 30 *
 
 
 def test_field_copy_matches_sim_field() -> None:
-    """The engine's own field constants (geom.h, golden/geom.py) are sim/field.py's."""
+    """The engine's own field constants (geom.h, golden/geom.py) are engine_c/field.py's."""
     pairs = {
         "HALF_LENGTH": field.HALF_LENGTH, "HALF_WIDTH": field.HALF_WIDTH,
         "GOAL_HALF_WIDTH": field.GOAL_HALF_WIDTH, "GOAL_AREA_DEPTH": field.GOAL_AREA_DEPTH,

@@ -411,14 +411,13 @@ def test_end_to_end_decision_agreement(tmp_path: Path) -> None:
     from test_trainer_export import make_run
 
     from host_trainer.evaluation.evaluate import play_evaluation
-    from host_trainer.evaluation.float_policy import FloatPolicy
     from host_trainer.evaluation.quantize_report import agreement_report
-    from host_trainer.training.export import export_tables
+    from host_trainer.tools.export import export_tables, float_policy
 
     make_run(tmp_path, seed=1)
     data, _ = export_tables(tmp_path)
     played = play_evaluation(data, "tier1", 1, 6, seconds=10.0)
-    rep = agreement_report(FloatPolicy.from_run(tmp_path), [played.log])
+    rep = agreement_report(float_policy(tmp_path), [played.log])
     assert rep["decisions"] > 200
     assert rep["prediction_agreement"] >= 0.99
     assert rep["posterior_error"]["max"] <= 2e-4

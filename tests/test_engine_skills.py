@@ -114,7 +114,7 @@ def test_keeper_lets_go_of_a_held_ball_before_the_limit() -> None:
 
 
 def test_clear_criterion_follows_the_issue_definition() -> None:
-    """Tried (host_trainer.success, the skill scenarios' and the trainer's criterion): a
+    """Tried (host_trainer.method.success, the skill scenarios' and the trainer's criterion): a
     clear counts in the opponent half, or on a wing beside our penalty area 200 mm up the
     field; not a ball left in front of our goal, not a wing ball that did not go up the
     field; a path across our goal mouth spoils the episode, one hit away from it does

@@ -9,10 +9,11 @@ import pytest
 
 from engine_c import default_tables
 from firmware_bridge import radio
+from firmware_bridge.draw_log import write_html
 from firmware_bridge.frameloop import engine_version
 from firmware_bridge.matchlog import MatchLogWriter, RecordKind, encode_record, read_log
 from firmware_bridge.referee import RefereeCommand
-from firmware_bridge.replay import TablesMismatch, verify, write_html
+from firmware_bridge.replay import TablesMismatch, verify
 from mirosot.cli import main
 from tests.test_frameloop import FakeReferee, frame, make_loop
 

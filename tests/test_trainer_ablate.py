@@ -1,4 +1,4 @@
-"""The ablation runner (host_trainer/ablate.py) and the `teammate_prediction` option."""
+"""The ablation runner (host_trainer/tools/ablate.py) and the `teammate_prediction` option."""
 
 from __future__ import annotations
 
@@ -9,16 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host_trainer.evaluation.ablate import (
+from host_trainer.method import fql
+from host_trainer.method.config import TrainConfig
+from host_trainer.method.sharing import sharing_due
+from host_trainer.tools.ablate import (
     ABLATION_BASE,
     markdown,
     other_sharing_periods,
     run_ablations,
     variants,
 )
-from host_trainer.method import fql
-from host_trainer.method.config import TrainConfig
-from host_trainer.method.sharing import sharing_due
 from host_trainer.training.rollout import Learner
 
 

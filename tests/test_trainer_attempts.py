@@ -1,4 +1,4 @@
-"""host_trainer.attempts: in-match success rates (Table 1) as completions / attempts.
+"""host_trainer.evaluation.attempts: in-match success rates (Table 1) as completions / attempts.
 
 Hand-made frame sequences of one match for each skill (success, failure by an opponent's
 touch, by the horizon, an action switch after the touch that still succeeds), the

@@ -19,7 +19,8 @@ from host_trainer.training.checkpoint import (
     rng_state,
     save_checkpoint,
 )
-from host_trainer.training.train import CHECKPOINT, run_training
+from host_trainer.training.run import run_training
+from host_trainer.training.train import CHECKPOINT
 from mirosot.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,7 +69,7 @@ def test_resume_in_fresh_process_is_bit_identical(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="already holds a checkpoint"):
         run_training(cfg, split, progress=False)
     code = ("import sys; from host_trainer.method.config import TrainConfig; "
-            "from host_trainer.training.train import run_training; "
+            "from host_trainer.training.run import run_training; "
             f"run_training(TrainConfig(**{TINY!r}), sys.argv[1], resume=True, progress=False)")
     subprocess.run([sys.executable, "-c", code, str(split)], check=True, cwd=ROOT,
                    env=dict(os.environ, PYTHONPATH=str(ROOT)))

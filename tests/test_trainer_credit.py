@@ -1,4 +1,4 @@
-"""Every path a reward takes into q, by hand case (host_trainer/credit.py, Eq 17-19).
+"""Every path a reward takes into q, by hand case (host_trainer/method/credit.py, Eq 17-19).
 
 The decisions are real ones (FuzzyQ.decide on planted states, the default memberships),
 the rewards, goals and stoppages are planted at known ticks, and the expected q entries

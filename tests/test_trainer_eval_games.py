@@ -11,12 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from host_trainer.training.checkpoint import load_checkpoint
-from host_trainer.method.config import TrainConfig
 from host_trainer.evaluation.evaluate import play_evaluation
-from host_trainer.training.export import tables_from_state
 from host_trainer.evaluation.plots import plotted_key
-from host_trainer.training.train import CHECKPOINT, Trainer, run_training
+from host_trainer.method.config import TrainConfig
+from host_trainer.tools.export import tables_from_state
+from host_trainer.training.checkpoint import load_checkpoint
+from host_trainer.training.run import run_training
+from host_trainer.training.train import CHECKPOINT, Trainer
 
 TINY = dict(seed=3, matches=2, trials=2, trial_seconds=3.0, n_joint_teammates=1,
             eval_period=1, checkpoint_period=1, sharing_period=1, pnn_relabel_period=1,

@@ -17,19 +17,19 @@ from host_trainer.evaluation.evaluate import play_evaluation
 from host_trainer.evaluation.float_policy import FloatPolicy
 from host_trainer.evaluation.quantize_report import agreement_report
 from host_trainer.method.config import TrainConfig
-from host_trainer.training.export import (
-    Q_TARGET,
+from host_trainer.tools.export import (
     c_identifier,
-    expert_consequents,
     export_state,
     export_tables,
-    greedy_consequents,
+    float_policy,
     load_run,
     policy_pnn,
     write_c_source,
 )
+from host_trainer.training.tables import Q_TARGET, greedy_consequents
 from host_trainer.training.train import Trainer
 from mirosot.cli import main
+from sim.engine_team import expert_consequents
 
 ENGINE = Path(engine_c.__file__).parent
 
@@ -112,14 +112,14 @@ def test_exported_samples_are_labelled_by_the_exported_policy(tmp_path: Path) ->
 
 def test_one_relabelling_serves_the_tables_and_the_float_policy(run_dir: Path) -> None:
     """export_state (what `mirosot report` uses) writes the bytes export_tables writes and
-    hands back the PNN inside them; the float policy built on it is from_run's."""
+    hands back the PNN inside them; the float policy built on it is export.float_policy's."""
     run = load_run(run_dir)
     data, summary, pnn = export_state(run)
     assert (data, summary) == export_tables(run_dir)
     t = read_tables(data)
     np.testing.assert_allclose(np.concatenate(t.pnn_samples), np.concatenate(pnn.stored()),
                                atol=0.5 / 65536)
-    a, b = FloatPolicy.from_state(run, pnn), FloatPolicy.from_run(run_dir)
+    a, b = float_policy(run, pnn=pnn), float_policy(run_dir)
     s = np.random.default_rng(3).uniform(0.0, 1.0, (40, 4, 6))
     assert np.array_equal(a.decide(s), b.decide(s))
     np.testing.assert_array_equal(a.posteriors(s), b.posteriors(s))
@@ -130,7 +130,7 @@ def test_engine_decides_as_the_float_policy(run_dir: Path) -> None:
     data, _ = export_tables(run_dir)
     played = play_evaluation(data, "tier2", 1, 5, seconds=10.0)
     assert len(played.log) > 50
-    rep = agreement_report(FloatPolicy.from_run(run_dir), [played.log])
+    rep = agreement_report(float_policy(run_dir), [played.log])
     assert rep["decisions"] > 200
     # the policy stage (strengths, Eq 12-13 marginalisation, Eq 15/26) within 1 %
     assert rep["agreement_given_posteriors"] >= 0.99
@@ -155,7 +155,7 @@ def test_compact_export_is_the_greedy_consequents(run_dir: Path) -> None:
     want = np.argmax(flat, axis=1) // 216 + 1
     assert t.consequents.tolist() == want.tolist()
     played = play_evaluation(data, "tier1", 1, 2, seconds=10.0)
-    rep = agreement_report(FloatPolicy.from_run(run_dir, compact=True), [played.log])
+    rep = agreement_report(float_policy(run_dir, compact=True), [played.log])
     assert rep["agreement"] >= 0.99
 
 
@@ -213,7 +213,7 @@ def test_qmax_run_exports_selection_mode(tmp_path: Path) -> None:
     data, _ = export_tables(tmp_path)
     assert read_tables(data).params["selection_mode"] == 1
     played = play_evaluation(data, "tier1", 1, 1, seconds=8.0)
-    rep = agreement_report(FloatPolicy.from_run(tmp_path), [played.log])
+    rep = agreement_report(float_policy(tmp_path), [played.log])
     assert rep["agreement_given_posteriors"] >= 0.99
 
 

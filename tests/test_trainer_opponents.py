@@ -14,10 +14,11 @@ from engine_c.tables import TableError
 from host_trainer.evaluation.evaluate import TIERS, play_evaluation, resolve_opponents
 from host_trainer.method.config import TrainConfig
 from host_trainer.method.fql import qmax_action
+from host_trainer.tools.export import export_tables, tables_from_state
 from host_trainer.training.checkpoint import load_checkpoint
-from host_trainer.training.export import export_tables, tables_from_state
 from host_trainer.training.rollout import Learner, release_warm_start, warm_start_expert
-from host_trainer.training.train import CHECKPOINT, Trainer, run_training
+from host_trainer.training.run import run_training
+from host_trainer.training.train import CHECKPOINT, Trainer
 from mirosot.cli import main
 from sim.engine_team import expert_consequents, expert_tables, opponent_team
 

@@ -25,7 +25,8 @@ from host_trainer.training.parallel import (
     sync_due,
     worker_seeds,
 )
-from host_trainer.training.train import CHECKPOINT, run_training, trial_seeds
+from host_trainer.training.run import run_training
+from host_trainer.training.train import CHECKPOINT, trial_seeds
 
 TINY = dict(seed=5, matches=3, trials=4, trial_seconds=4.0, n_joint_teammates=1,
             eval_period=2, checkpoint_period=1, sharing_period=2, pnn_relabel_period=2,

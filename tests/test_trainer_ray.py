@@ -11,7 +11,8 @@ import pytest
 
 from host_trainer.method.config import TrainConfig
 from host_trainer.training.checkpoint import load_checkpoint
-from host_trainer.training.train import CHECKPOINT, run_training
+from host_trainer.training.run import run_training
+from host_trainer.training.train import CHECKPOINT
 
 TINY = dict(seed=9, matches=3, trials=3, trial_seconds=4.0, n_joint_teammates=1,
             eval_period=3, checkpoint_period=1, sharing_period=2, pnn_relabel_period=2,

@@ -12,10 +12,11 @@ from pathlib import Path
 
 import pytest
 
+from host_trainer.evaluation.evaluate import PAPER_TABLE1
 from host_trainer.evaluation.plots import FIGURES, load_metrics, write_plots
-from host_trainer.evaluation.report import PAPER_TABLE1, TRAIN_LOG, untrained_tables
-from host_trainer.evaluation.report_html import SECTIONS, verdict
 from host_trainer.method.config import TrainConfig
+from host_trainer.tools.report import TRAIN_LOG, untrained_tables
+from host_trainer.tools.report_html import SECTIONS, verdict
 from mirosot.cli import main
 
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -11,7 +11,7 @@ import pytest
 
 from host_trainer.method.config import TrainConfig
 from host_trainer.method.rewards import TERM_NAMES
-from host_trainer.training.train import run_training
+from host_trainer.training.run import run_training
 
 TINY = dict(seed=2, matches=2, trials=2, trial_seconds=4.0, n_joint_teammates=1,
             eval_period=1, pnn_add_threshold=-100.0,

@@ -1,4 +1,4 @@
-"""Probes, their return statistics and the safe export (host_trainer/action_stats.py):
+"""Probes, their return statistics and the safe export (host_trainer/training/action_stats.py):
 the traces against returns computed directly, the delta-method error against the plain
 sample error, the gate on planted effects and on pure noise, the balanced and guarded
 gates (an effect that reverses between opponents, a guard that shows harm or cannot
@@ -29,7 +29,8 @@ from host_trainer.training.action_stats import (
     screen,
 )
 from host_trainer.training.checkpoint import load_checkpoint
-from host_trainer.training.train import CHECKPOINT, run_training
+from host_trainer.training.run import run_training
+from host_trainer.training.train import CHECKPOINT
 
 TINY = dict(seed=5, matches=2, trials=4, trial_seconds=6.0, decision_frames=3,
             n_joint_teammates=1, selection="qmax", initial_policy="expert",
@@ -272,8 +273,8 @@ def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     reported changes; the engine loads them. A run without probes is refused."""
     import engine_c
     from engine_c.tables import read_tables
-    from host_trainer.training.export import expert_consequents
     from mirosot.cli import main
+    from sim.engine_team import expert_consequents
 
     run_training(TrainConfig(**TINY), tmp_path / "run", progress=False)
     out = tmp_path / "safe.bin"

@@ -10,7 +10,8 @@ import pytest
 
 from host_trainer.method.config import TrainConfig
 from host_trainer.training.checkpoint import load_checkpoint
-from host_trainer.training.train import CHECKPOINT, run_training
+from host_trainer.training.run import run_training
+from host_trainer.training.train import CHECKPOINT
 
 
 def assert_resume_bit_identical(cfg: TrainConfig, root: Path, stop_after: int,

@@ -1,9 +1,11 @@
-"""Judging what was learned: evaluation matches, Table 1, figures and reports.
+"""Judging a team: the C engine's matches as on site, Table 1, the quantisation agreement,
+the skill scenarios and the figures.
 
-evaluate (`mirosot eval`: the C engine as on site against the opponents), match_pool
-(those matches in mixed batches over processes), attempts (Table 1's success rates),
-float_policy and quantize_report (the float decision rule and how often the fixed-point
-engine agrees), scenarios (`mirosot bench skills`), plots (Fig. 7-11), report and
-report_html (`mirosot report`) and ablate (`mirosot bench ablations`). Imports
-host_trainer.method and host_trainer.training.
+evaluate (`mirosot eval`: the C engine against the opponents, the paper's Table 1 and the
+eval JSON, `PAPER_TABLE1`), match_pool (those matches in mixed batches over processes),
+attempts (Table 1's success rates), float_policy and quantize_report (the float decision
+rule of a table and how often the fixed-point engine agrees with it), scenarios (`mirosot
+bench skills`) and plots (Fig. 7-11 from a run's metrics). Imports host_trainer.method
+only: it judges tables, not runs, so the training loop can play the paper's evaluation
+games with it.
 """

@@ -1,12 +1,12 @@
 """Success rates of actions in full matches (the paper's Table 1): completions / attempts.
 
-A skill *episode* of host_trainer/success.py (a run of decisions with one action) is the
+A skill *episode* of host_trainer/method/success.py (a run of decisions with one action) is the
 right unit for the Eq 31 reward, but not for a match statistic: both teams switch actions
 many times a second, so most episodes start with the agent far from the ball or end
 before the ball arrives. Here an *attempt* starts when an agent really performs the skill
 (on the ball, for shoot / pass / clear) or is the one who should (intercept), and is
 followed to its outcome even if the agent's action changes afterwards, with the criteria
-of host_trainer/success.py (on_target, crossed_mouth, cleared_away, SHOT_MIN_SPEED, ...).
+of host_trainer/method/success.py (on_target, crossed_mouth, cleared_away, SHOT_MIN_SPEED, ...).
 
 Judged every frame from the true world state in our team frame (own goal at -x), robots
 0..4 of ours (0 = the keeper, which has no action). An agent is a field player 1..4.
@@ -42,7 +42,7 @@ shoot / pass / clear (one open attempt per agent):
 intercept (one open attempt per agent):
 
 - start: in play, our team does not hold the ball (possession owner as in
-  host_trainer.rewards: the team whose robots alone touched it last, nobody after a
+  host_trainer.method.rewards: the team whose robots alone touched it last, nobody after a
   stoppage until the next touch), agent i's action is intercept, i is our field player
   nearest the ball (centre distance), and i has no open intercept attempt. *Loose* when
   nobody held the ball at the start;
@@ -258,7 +258,7 @@ class AttemptTracker:
         self._ball_end(self.age >= self.horizon, "fail")
         self._icp_end(self.icp_age >= self.horizon, "fail")
 
-        # possession by the same rule as host_trainer.rewards.IntervalTracker
+        # possession by the same rule as host_trainer.method.rewards.IntervalTracker
         self.owner = next_owner(self.owner, us.any(axis=1), them.any(axis=1), halt[:, 0])
         self.prev_ball = ball.copy()
 

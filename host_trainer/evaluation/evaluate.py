@@ -7,13 +7,13 @@
 expert rule base alone (what the shipped team's learned rules change).
 
 Opponents: the scripted tiers (`all` = the four), `expert` (the expert rule base,
-engine_c/data/expert.rules, run by the C engine: host_trainer.engine_team.expert_tables)
+engine_c/data/expert.rules, run by the C engine: sim.engine_team.expert_tables)
 and `tables:PATH` (the C engine on any table file), the engine teams playing the away
 side from their own vision view, exactly as our team plays the home side. A
 comma-separated list plays several (`--opponent tier4,expert`).
 
 For each opponent the N matches are one batch of the simulator (one `engine_c.Engine`
-per match, `host_trainer.engine_team.EngineTeam`), full matches (2 x 5 min) unless
+per match, `sim.engine_team.EngineTeam`), full matches (2 x 5 min) unless
 `--seconds` is given, the default noisy vision model, seeds from
 `sim.match.derive_seeds(S)` (the same for every opponent: common random numbers).
 
@@ -31,11 +31,11 @@ Metrics (shares are fractions 0-1; docs/training.md "Export and evaluation"):
   engine runs no PNN (compact, or m = 0) is predicted with the float PNN of its stored
   samples on the engine's state variables; a table without any PNN sample gives null;
 - success: clear, intercept, shoot, pass rates as completions / attempts
-  (host_trainer.attempts, with host_trainer.success's criteria), judged every frame
-  from the true state on the actions our engines hold: an attempt starts when an agent
+  (host_trainer.evaluation.attempts, with host_trainer.method.success's criteria), judged
+  every frame from the true state on the actions our engines hold: an attempt starts when an agent
   touches the ball under that skill (intercept: the field player nearest the ball,
   while we do not hold it) and is followed to its outcome within
-  host_trainer.attempts.HORIZON_S even if the action changes. null without an attempt.
+  host_trainer.evaluation.attempts.HORIZON_S even if the action changes. null without an attempt.
   `attempts` (resolved attempts, the denominator) and `attempts_discarded` (ended by a
   stoppage other than a goal, or by the end of the matches) per skill go alongside.
 """
@@ -56,6 +56,12 @@ from sim.engine_team import TABLES_PREFIX, DecisionLog, decided_pairs, expert_ta
 
 TIERS = ("tier1", "tier2", "tier3", "tier4")
 SUCCESS_ACTIONS = {"clear": 5, "intercept": 4, "shoot": 1, "pass": 3}  # = attempts.SKILLS
+PAPER_TABLE1 = {  # the paper's Table 1 (real robots), %: prediction, clear, intercept, shoot, pass
+    "Opponent 1": (86.3, 75.6, 72.2, 66.5, 56.4),
+    "Opponent 2": (90.1, 77.1, 73.1, 65.9, 56.9),
+    "Opponent 3": (84.6, 71.9, 70.6, 62.3, 58.7),
+    "Opponent 4": (85.2, 74.4, 70.2, 64.3, 59.2),
+}
 
 
 def resolve_tables(spec: str | Path | bytes) -> bytes:
@@ -167,7 +173,7 @@ def play_opponents(tables: bytes, opponents: list[str], matches: int, seed: int,
                    seconds: float | None = None, workers: int = 0,
                    record: str | None = None) -> dict[str, OpponentRun]:
     """Every opponent's `matches` matches planned together, in mixed batches over
-    `workers` processes (host_trainer/match_pool.py); the same numbers as one opponent
+    `workers` processes (host_trainer/evaluation/match_pool.py); the same numbers as one opponent
     at a time. `record` = an opponent whose match 0 is recorded (for a replay)."""
     secs = _check_run(matches, seconds)
     if record is not None and record not in opponents:

@@ -1,21 +1,20 @@
 """The float reading of a team's decision rule: what the fixed-point engine approximates.
 
 `FloatPolicy` decides, for the four field players' state variables s (N, 4, 6), the
-action each takes, in float64 with the trainer's own functions (host_trainer.fql,
-host_trainer.pnn): PNN posteriors of every agent from its joint state (Eq 4-10),
+action each takes, in float64 with the trainer's own functions (host_trainer.method.fql,
+host_trainer.method.pnn): PNN posteriors of every agent from its joint state (Eq 4-10),
 teammates marginalised per rule (Eq 12-13), greedy per-rule action, Eq 15 + 26 (or
 q-max). Without q values (a compact table) the per-rule actions are the consequents
 (Eq 15 + 26), as the engine does.
 
-Two sources: `from_run` (the checkpoint's float q and PNN, i.e. before quantisation)
-and `from_tables` (the values a table holds, de-quantised).
+Two sources: a run's checkpoint (its float q and PNN, i.e. before quantisation:
+host_trainer.tools.export.float_policy, which reads the run) and `from_tables` (the values
+a table holds, de-quantised).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -27,9 +26,6 @@ from host_trainer.method.fql import (
     rule_strengths,
 )
 from host_trainer.method.pnn import PNN, joint_states
-
-if TYPE_CHECKING:
-    from host_trainer.training.export import RunState
 
 
 @dataclass
@@ -77,22 +73,6 @@ class FloatPolicy:
         return cls(t.mf_a, t.mf_b.astype(np.float64), t.mf_c, p["rule_prune"],
                    "qmax" if p["selection_mode"] == 1.0 else "eq26",
                    t.consequents.astype(np.int64), q, m, pnn)
-
-    @classmethod
-    def from_run(cls, run_dir: str | Path, compact: bool = False) -> FloatPolicy:
-        from host_trainer.training.export import load_run, policy_pnn
-
-        run = load_run(run_dir)
-        return cls.from_state(run, policy_pnn(run)[0], compact)  # the PNN the export writes
-
-    @classmethod
-    def from_state(cls, run: RunState, pnn: PNN, compact: bool = False) -> FloatPolicy:
-        """The float policy of a loaded run with the given (exported) PNN."""
-        a, b, c, _ = run.memberships
-        cfg = run.config
-        # the unscaled float q: the export's positive scale changes no decision
-        return cls(a, b, c, cfg.rule_prune, cfg.selection, run.consequents(),
-                   None if compact else run.shared_q, cfg.n_joint_teammates, pnn)
 
 
 class FixedLossPNN(PNN):

@@ -6,19 +6,15 @@ player with a decision, against `FloatPolicy.decide` on the same state variables
 (the engine's own s1..s6, so only the decision - PNN, marginalisation, rule
 strengths, Eq 15/26 or q-max - is compared, not the features). The aim is >= 99 %.
 
-`python -m host_trainer.quantize_report --tables team.bin [--run runs/NAME [--compact]]
---opponent tier1 --matches 2 --seconds 60 --seed 0 --out quantize.json` prints the
-report and writes it as JSON. With `--run` the float policy is the checkpoint's (float
-q before quantisation); otherwise the float reading of the table itself.
+Two commands write it: `mirosot eval --tables team.bin ... --quantize-report FILE.json`
+(the float reading of the table itself, `FloatPolicy.from_tables`) and `mirosot report`
+(`quantize.json`: the run's float checkpoint policy, q before quantisation, against the
+exported tables; host_trainer.tools.export.float_policy gives that policy for any run
+directory).
 """
 
 from __future__ import annotations
 
-import argparse
-import hashlib
-import json
-import sys
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -72,18 +68,6 @@ def agreement_report(policy: FloatPolicy, logs: list[DecisionLog]) -> dict[str, 
     return out
 
 
-def run_report(tables: bytes, policy: FloatPolicy, opponents: list[str], matches: int,
-               seed: int, seconds: float | None) -> dict[str, Any]:
-    """Play evaluation matches with the engine and compare every decision."""
-    from host_trainer.evaluation.evaluate import play_evaluation
-
-    logs = [play_evaluation(tables, o, matches, seed, seconds).log for o in opponents]
-    report = agreement_report(policy, logs)
-    report.update({"tables_sha256": hashlib.sha256(tables).hexdigest(), "opponents": opponents,
-                   "matches": matches, "seed": seed, "seconds": seconds})
-    return report
-
-
 def format_report(report: dict[str, Any]) -> str:
     rate = report["agreement"]
     text = "no decisions recorded" if rate is None else f"{100.0 * rate:.2f} %"
@@ -93,36 +77,3 @@ def format_report(report: dict[str, Any]) -> str:
     return (f"fixed-point engine vs float policy: {report['agree']}/{report['decisions']} "
             f"decisions agree ({text}){extra}; aim {100 * AIM:.0f} %: "
             f"{'met' if report['met'] else 'NOT met'}")
-
-
-def main(argv: list[str] | None = None) -> int:
-    from engine_c.tables import TableError
-    from host_trainer.evaluation.evaluate import resolve_opponents, resolve_tables
-
-    p = argparse.ArgumentParser(prog="python -m host_trainer.quantize_report")
-    p.add_argument("--tables", required=True, help="table file, 'default' or 'expert'")
-    p.add_argument("--run", help="run directory: compare with its float checkpoint policy")
-    p.add_argument("--compact", action="store_true", help="the run was exported --compact")
-    p.add_argument("--opponent", default="tier1")
-    p.add_argument("--matches", type=int, default=2)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--seconds", type=float, default=60.0)
-    p.add_argument("--out", help="JSON file to write")
-    args = p.parse_args(argv)
-    try:
-        tables = resolve_tables(args.tables)
-        policy = (FloatPolicy.from_run(args.run, compact=args.compact) if args.run
-                  else FloatPolicy.from_tables(tables))
-        report = run_report(tables, policy, resolve_opponents(args.opponent), args.matches,
-                            args.seed, args.seconds)
-    except (ValueError, TableError, OSError) as err:
-        print(f"quantize_report: {err}", file=sys.stderr)
-        return 2
-    print(format_report(report))
-    if args.out:
-        Path(args.out).write_text(json.dumps(report, indent=1, sort_keys=True))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

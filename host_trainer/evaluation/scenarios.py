@@ -2,7 +2,7 @@
 
 Each scenario places the world in play, gives one field player (robot 1, the *agent*)
 one skill action for the whole episode, and drives our five robots through the C
-engine's batch skill entry point as a training rollout does (`host_trainer.rollout`:
+engine's batch skill entry point as a training rollout does (`host_trainer.training.rollout`:
 noisy vision with latency, the acceleration limit relative to the previous command) but
 with the vision frame's ball and the true ball velocity - the skills' aims were measured
 so; training rollouts since session 5 see the ball as the on-site step estimates it
@@ -10,7 +10,7 @@ so; training rollouts since session 5 see the ball as the on-site step estimates
 (the batch entry point's `stuck` state, as the single-step engine in matches). Our
 keeper is the engine's; our other field players get action 0 (stand still). Every
 `DECISION_FRAMES` frames the interval closes and
-`host_trainer.success.EpisodeState.judge` says whether the episode has succeeded --
+`host_trainer.method.success.EpisodeState.judge` says whether the episode has succeeded --
 the same definitions the trainer uses for the paper's success rates (Eq 31), so a
 number here means what it means in training.
 
@@ -68,7 +68,7 @@ from host_trainer.method.success import (
     EpisodeState,
 )
 
-DECISION_FRAMES = 6  # the trainer's default decision period K (host_trainer.config)
+DECISION_FRAMES = 6  # the trainer's default decision period K (host_trainer.method.config)
 AGENT = 1  # robot index of the agent
 # Parking spots along the side walls (x, y, theta), far from the play.
 OURS_PARKED = np.array([[-1040.0, 0.0, np.pi / 2], [-800.0, -850.0, 0.0],
@@ -96,7 +96,7 @@ class Scenario:
     timeout_s: float
     build: Callable[[np.random.Generator, int], Setup]
     criterion: str
-    clear_rule: str = "away"  # host_trainer.success.CLEAR_RULES
+    clear_rule: str = "away"  # host_trainer.method.success.CLEAR_RULES
     worlds_of: str = ""  # draw the worlds of this scenario name instead of our own
 
 

@@ -16,7 +16,8 @@ from typing import Any
 TIERS = ("tier1", "tier2", "tier3", "tier4")
 ENGINE_OPPONENTS = ("expert", "self")
 """Curriculum entries beyond the scripted tiers: the expert rule base run by the C engine,
-and self-play against a frozen snapshot of the run's own tables (host_trainer/curriculum.py)."""
+and self-play against a frozen snapshot of the run's own tables
+(host_trainer/method/curriculum.py)."""
 
 
 @dataclass
@@ -93,11 +94,11 @@ class TrainConfig:
     probe_rate: float = 0.0
     """Per decision tick after the warm start, the chance that an agent not in a hold is
     probed: it plays an action drawn uniformly from the six, whatever the state, held
-    for explore_hold ticks (host_trainer/action_stats.py: the probes give the unconfounded
+    for explore_hold ticks (host_trainer/training/action_stats.py: the probes give the unconfounded
     per-rule comparison that `mirosot export --safe` tests, and the run then collects its
     return statistics). 0 = no probes; q-max and a single process (workers = 1) only."""
     action_stats_gamma: float = 0.99
-    """Discount per decision tick of the team returns that host_trainer/action_stats.py
+    """Discount per decision tick of the team returns that host_trainer/training/action_stats.py
     sums per rule and action for `mirosot export --safe` (collected after the warm start
     when probe_rate > 0; learning does not use them). 0.99 weighs about the next 5 s at
     20 decisions a second: the time from a decision to the goal it may set up."""
@@ -178,7 +179,7 @@ class TrainConfig:
     workers: int = 0
     """Rollout worker processes: 0 = every local core (os.cpu_count(), at most `matches`;
     on Ray the cluster's CPUs), 1 = this process only; each plays its share of the matches
-    and the workers synchronise at policy sharing (host_trainer/parallel.py)."""
+    and the workers synchronise at policy sharing (host_trainer/training/parallel.py)."""
 
     def __post_init__(self) -> None:
         try:

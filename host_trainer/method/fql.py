@@ -19,7 +19,7 @@ last H decisions (`Traces`), which equals the dense traces up to the dropped fac
 (gamma*lambda)^H < trace_cutoff. Following Jouffe, the trace increment of a fired rule
 is its strength alpha_bar_j(s_t) rather than 1, and Eq 18's alpha_bar factor lives in
 the trace; with lambda = 0 this is exactly Eq 18 with e = 1. When transitions close and
-with which next-state value: host_trainer/credit.py.
+with which next-state value: host_trainer/method/credit.py.
 """
 
 from __future__ import annotations

@@ -135,7 +135,7 @@ def possession_change_reward(ev: Evidence, w: RewardWeights) -> np.ndarray:
 
 
 def right_action_reward(success: np.ndarray, w: RewardWeights) -> np.ndarray:
-    """Eq 31 (B, 4): +2 where the agent's action succeeded (host_trainer.success)."""
+    """Eq 31 (B, 4): +2 where the agent's action succeeded (host_trainer.method.success)."""
     return np.where(success, w.right_action, 0.0)
 
 

@@ -21,7 +21,7 @@ set of tables (the same format as a single-process run) plus every worker's
 action-selection generator state, and a resumed run is bit-identical.
 
 Workers are processes of the "spawn" context (`ProcessPool`) or Ray actors
-(`host_trainer.ray_backend.RayPool`); both run `WorkerCore`. Over the process pipes go
+(`host_trainer.training.ray_backend.RayPool`); both run `WorkerCore`. Over the process pipes go
 plain dicts of numbers and small arrays, and the q tables as raw bytes.
 """
 

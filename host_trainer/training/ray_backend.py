@@ -1,6 +1,6 @@
 """The same parallel training on a Ray cluster: the workers are Ray actors.
 
-`RayPool` runs `host_trainer.parallel.WorkerCore` in one actor per worker (1 CPU each)
+`RayPool` runs `host_trainer.training.parallel.WorkerCore` in one actor per worker (1 CPU each)
 and is driven by the same coordinator (`ParallelTrainer`) as the local worker
 processes: the same seeds, the same worker order, the same merge at policy sharing, so
 a Ray run gives bit-identical tables to a local run with the same worker count.

@@ -84,7 +84,7 @@ class Learner:
         self.warming = cfg.warm_start_trials > 0
         """True until release_warm_start (TrainConfig.warm_start_trials)."""
         self.action_stats: ActionStats | None = None
-        """Return statistics per rule and action (host_trainer/action_stats.py), summed
+        """Return statistics per rule and action (host_trainer/training/action_stats.py), summed
         over the trials after the warm start; None = not collected (set by the Trainer
         of a run with probes)."""
         self.rw = RewardWeights(cfg.reward_score, cfg.reward_tau, cfg.reward_possession_ratio,
@@ -279,13 +279,13 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
         forced = hold.forced()
         probed = np.zeros((b, 4), dtype=bool)
         if cfg.probe_rate > 0.0 and not learner.warming:
-            # probes (host_trainer/action_stats.py): a uniform action, whatever the state
+            # probes (host_trainer/training/action_stats.py): a uniform action, whatever the state
             probed = decided & ~was_held & (rng.random((b, 4)) < cfg.probe_rate)
             pick = rng.integers(1, 7, size=(b, 4))
             forced = np.where(probed, pick, 0 if forced is None else forced)
         d = fq.decide(s, post, temperature, rng, held=forced)
         hold.update(d.actions, d.greedy_actions, decided, probed)
-        closed = credit.close(d.value, goal, playing, lr)  # Eq 17-18 (host_trainer/credit.py)
+        closed = credit.close(d.value, goal, playing, lr)  # Eq 17-18 (method/credit.py)
         closing = closed.mask
         if closing.any() and learner.learns_pnn:
             pnn.record_rewards(closed.action[closing], closed.reward[closing])  # Eq 10

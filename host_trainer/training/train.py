@@ -1,8 +1,9 @@
 """The training loop: trials, sharing, PNN relabelling, curriculum, metrics, checkpoints.
 
-`run_training(config, out_dir, resume=False)` writes into out_dir:
+`run_training(config, out_dir, resume=False)` (run.py, beside this module) writes into
+out_dir:
 - `config.json` - the run's TrainConfig;
-- `checkpoint.npz` - the learning state at the last trial boundary (host_trainer.checkpoint);
+- `checkpoint.npz` - the learning state at the last trial boundary (checkpoint.py);
 - `metrics.csv`, `metrics.json` - one row per evaluation period (docs/training.md).
 
 Seeds: trial t's world, vision and opponent draw from SeedSequence([seed, t]); the
@@ -137,7 +138,7 @@ class Trainer:
             return None
         if (self.selfplay_tables is None
                 or self.trial - self.selfplay_trial >= self.cfg.selfplay_period):
-            from host_trainer.training.export import tables_from_state
+            from host_trainer.training.tables import tables_from_state
 
             self.selfplay_tables, _ = tables_from_state(self.cfg, self.learner.fq.q,
                                                         self.learner.pnn)
@@ -230,8 +231,8 @@ class Trainer:
         """The paper's protocol (Sect. 4): the current tables, exported as `mirosot export`
         does, play `eval_games` games of `eval_game_seconds` against `tier` on the C engine,
         greedy; seeded by (seed, trial), so a resumed run plays the same games."""
-        from host_trainer.evaluate import play_evaluation
-        from host_trainer.export import tables_from_state
+        from host_trainer.evaluation.evaluate import play_evaluation
+        from host_trainer.training.tables import tables_from_state
 
         cfg = self.cfg
         tables, _ = tables_from_state(cfg, self.learner.fq.q, self.learner.pnn)
@@ -252,68 +253,3 @@ class Trainer:
 
     def close(self) -> None:
         """Release the run's resources (worker processes of a parallel run)."""
-
-
-def make_trainer(config: TrainConfig, out: Path, ray_address: str | None = None) -> Trainer:
-    """The single-process Trainer when the run resolves to one local worker, else a
-    ParallelTrainer over worker processes or, with `ray_address`, Ray actors."""
-    from host_trainer.training.parallel import resolve_workers
-
-    if ray_address is not None:
-        from host_trainer.training.parallel import ParallelTrainer
-        from host_trainer.training.ray_backend import RayPool
-
-        return ParallelTrainer(config, out, RayPool(config, ray_address))
-    workers = resolve_workers(config.workers, config.matches)
-    if workers == 1:
-        return Trainer(config, out)
-    from host_trainer.training.parallel import ParallelTrainer, ProcessPool
-
-    return ParallelTrainer(config, out, ProcessPool(config, workers))
-
-
-def run_training(config: TrainConfig, out_dir: str | Path, resume: bool = False,
-                 progress: bool = True, stop_after: int | None = None,
-                 ray_address: str | None = None) -> Trainer:
-    """Train into out_dir (see the module docstring). `resume` continues from the
-    checkpoint there; without it an existing checkpoint is refused. `stop_after` ends
-    the call after that many trials (the run can be resumed). `config.workers` rollout
-    workers on this machine, or Ray actors on the cluster at `ray_address`
-    (host_trainer/parallel.py, ray_backend.py)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    has_ckpt = (out / CHECKPOINT).exists()
-    if has_ckpt and not resume:
-        raise ValueError(f"{out} already holds a checkpoint; pass resume=True (--resume) to "
-                         "continue it, or choose another output directory")
-    trainer = make_trainer(config, out, ray_address)
-    try:
-        if resume and has_ckpt:
-            trainer.load()
-        _train_loop(trainer, config, out, progress, stop_after)
-    finally:
-        trainer.close()
-    return trainer
-
-
-def _train_loop(trainer: Trainer, config: TrainConfig, out: Path, progress: bool,
-                stop_after: int | None) -> None:
-    _atomic_text(out / "config.json", json.dumps(config.to_dict(), indent=1))
-    todo = config.trials - trainer.trial
-    if stop_after is not None:
-        todo = min(todo, stop_after)
-    if not progress:
-        for _ in range(todo):
-            trainer.step_trial()
-        return
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    with Progress(TextColumn("[bold]train"), BarColumn(), MofNCompleteColumn(),
-                  TextColumn("{task.fields[info]}"), TimeElapsedColumn()) as bar:
-        task = bar.add_task("train", total=config.trials, completed=trainer.trial, info="")
-        for _ in range(todo):
-            stats = trainer.step_trial()
-            acc = (stats.pnn_correct / stats.pnn_predicted) if stats.pnn_predicted else 0.0
-            bar.update(task, completed=trainer.trial,
-                       info=f"tier {trainer.last_tier}  win {stats.wins}/{stats.matches}  "
-                            f"goals {stats.goals_for}:{stats.goals_against}  pred {acc:.0%}")

@@ -3,21 +3,21 @@
 What it measures: the share of (decision, field player) pairs of evaluation matches
 where the PNN's most probable action (argmax of Eq 8) is the action the player then
 takes with the greedy policy, i.e. `mirosot eval`'s `prediction_accuracy`
-(host_trainer.evaluate.prediction_accuracy), for PNNs built in different ways inside
+(host_trainer.evaluation.evaluate.prediction_accuracy), for PNNs built in different ways inside
 the paper's method: stored samples per class (FIFO when full), relabelling to the
 action Q prefers, priors h_K (Eq 9) and losses l_K (Eq 10), sigma.
 
 Steps:
 
 1. `record`: play evaluation matches of a table file with the C engine
-   (host_trainer.evaluate.play_evaluation, one opponent, N matches of SECONDS, one
+   (host_trainer.evaluation.evaluate.play_evaluation, one opponent, N matches of SECONDS, one
    seed each) and keep the decision logs (states s (N,4,6), valid, engine posteriors,
    actions) in an .npz per seed.
 2. `study`: on those logs, for every PNN variant, two accuracies on the held-out
    seeds: `static` = argmax of the variant vs the logged actions (the policy kept as
    it played, with the table's PNN); `consistent` = argmax of the variant vs the greedy
    decision of the table's q with that same variant's posteriors
-   (host_trainer.float_policy.FloatPolicy; the teammates' posteriors enter Eq 12-13,
+   (host_trainer.evaluation.float_policy.FloatPolicy; the teammates' posteriors enter Eq 12-13,
    so a different PNN also changes the decisions). The engine's own accuracy on the
    logs and the float PNN's on the table's samples are printed as the baseline.
    Variants: the table's samples as exported; those relabelled to the final greedy
@@ -83,14 +83,14 @@ class _RecordingPNN(PNN):
 
 def record_rewards(run_dir: Path, opponent: str, trials: int, temperature: float,
                    out: Path) -> None:
-    """Play `trials` training trials (host_trainer.rollout.run_trial) of the run's final
+    """Play `trials` training trials (host_trainer.training.rollout.run_trial) of the run's final
     shared q with learning off (lr = 0) and near-greedy selection, and save the decision
     stream the PNN is offered in training: joint state, action, agent, interval reward."""
     import dataclasses
 
     import engine_c
+    from host_trainer.tools.export import load_run
     from host_trainer.training import rollout
-    from host_trainer.training.export import load_run
     from host_trainer.training.rollout import Learner, run_trial
 
     run = load_run(run_dir)
@@ -483,7 +483,7 @@ def main(argv: list[str] | None = None) -> None:
     elif a.cmd == "strides":
         rm = None
         if a.run is not None:
-            from host_trainer.training.export import load_run
+            from host_trainer.tools.export import load_run
 
             rm = load_run(a.run).pnn.reward_mean
         res = stride_study(a.tables, a.stream, a.test, a.strides, a.thresholds, a.sigmas,
@@ -493,7 +493,7 @@ def main(argv: list[str] | None = None) -> None:
     elif a.cmd == "study":
         rm = None
         if a.run is not None:
-            from host_trainer.training.export import load_run
+            from host_trainer.tools.export import load_run
 
             rm = load_run(a.run).pnn.reward_mean
         study(a.tables, a.train, a.test, a.sigmas, a.strides, a.json, rm,

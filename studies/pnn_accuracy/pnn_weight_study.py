@@ -8,8 +8,9 @@ Samples per class n: (a) random (3 draws), (b) time-spread: every S-th training 
 decision order offered to a FIFO of n per class (pnn_study.stream_pnn's rule).
 Not the engine's PNN (which weighs all 24 components alike): the question it answers is
 how far such a weighting would take the prediction accuracy (benchmarks/pnn.md, "Weighting
-the own state"). Logs: `python -m host_trainer.pnn_study record ...`.
-Run: python -m host_trainer.pnn_weight_study --train L0.npz L1.npz --test L2.npz --out R.json
+the own state"). Logs: `python -m studies.pnn_accuracy.pnn_study record ...`.
+Run (from the repository root):
+    python -m studies.pnn_accuracy.pnn_weight_study --train L0.npz L1.npz --test L2.npz --out R.json
 """
 
 from __future__ import annotations

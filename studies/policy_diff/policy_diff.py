@@ -14,7 +14,7 @@ deviations that differ from one training seed to the next are estimation noise;
 deviations that recur across seeds are what the learning systematically prefers (for
 the objective it is given), and more training does not remove them.
 
-`python -m host_trainer.policy_diff --reference expert TABLE... [--opponent tier4,expert]
+`python -m studies.policy_diff.policy_diff --reference expert TABLE... [--opponent tier4,expert]
 [--matches 4] [--seconds 120] [--seed 0] [--json OUT]`
 """
 
@@ -99,7 +99,7 @@ def format_report(report: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     from host_trainer.evaluation.evaluate import resolve_opponents, resolve_tables
 
-    ap = argparse.ArgumentParser(prog="python -m host_trainer.policy_diff",
+    ap = argparse.ArgumentParser(prog="python -m studies.policy_diff.policy_diff",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("tables", nargs="+", help="learned team.bin files")
     ap.add_argument("--reference", default="expert",

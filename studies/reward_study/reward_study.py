@@ -1,6 +1,6 @@
 """Does the training reward rank a rule change as the goals do? (study script)
 
-    python -m host_trainer.reward_study --change 255:shoot,336:shoot,417:shoot
+    python -m studies.reward_study.reward_study --change 255:shoot,336:shoot,417:shoot
         [--opponent tier4] [--trials 20] [--config host_trainer/configs/default.toml]
         [--json OUT]
 
@@ -130,7 +130,7 @@ def run_study(cfg: TrainConfig, changes: dict[int, int], opponent: str,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m host_trainer.reward_study",
+    ap = argparse.ArgumentParser(prog="python -m studies.reward_study.reward_study",
                                  description=__doc__.split("\n\n")[0])
     ap.add_argument("--change", required=True, help="RULE:ACTION[,RULE:ACTION...]")
     ap.add_argument("--opponent", default="tier4", help="a curriculum opponent (tier1..4, expert)")

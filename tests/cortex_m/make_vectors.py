@@ -64,8 +64,8 @@ TEAM_NAMES = ("expert", "compact", "learned_full_m3", "bench_full_m3")
 def learned_full_tables() -> bytes:
     """Full joint-q tables (m = 3) exported from a short seeded training run."""
     from host_trainer.method.config import TrainConfig
-    from host_trainer.training.export import export_tables
-    from host_trainer.training.train import run_training
+    from host_trainer.tools.export import export_tables
+    from host_trainer.training.run import run_training
 
     with tempfile.TemporaryDirectory() as run_dir:
         run_training(TrainConfig(**LEARNED_CONFIG), run_dir, progress=False)  # type: ignore[arg-type]

@@ -1,8 +1,8 @@
 """`mirosot bench ablations`: which parts of the method matter (issue 5, "What to show").
 
 Every variant trains from the same base config and the same training seed, is exported
-to engine tables (host_trainer.export) and plays the same evaluation matches (the C
-engine as on site, host_trainer.evaluate, seeds `sim.match.derive_seeds(seed)` for
+to engine tables (host_trainer.tools.export) and plays the same evaluation matches (the C
+engine as on site, host_trainer.evaluation.evaluate, seeds `sim.match.derive_seeds(seed)` for
 every tier) against tier1..tier4. The variants (`variants`):
 
 - `full`: the base config (the method as configured);
@@ -166,7 +166,7 @@ def train_variant(cfg: TrainConfig, run_dir: Path, timing_path: Path) -> dict[st
     """Train `cfg` into run_dir, resuming its checkpoint if there is one; returns the
     timing: wall and CPU seconds and decision steps of the trials timed (all of them
     unless a resume lost the time of trials played before a kill)."""
-    from host_trainer.training.train import make_trainer
+    from host_trainer.training.run import make_trainer
 
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "config.json").write_text(json.dumps(cfg.to_dict(), indent=1))
@@ -207,8 +207,8 @@ def train_variant(cfg: TrainConfig, run_dir: Path, timing_path: Path) -> dict[st
 
 def evaluate_tables(tables: bytes, vdir: Path, matches: int, seed: int, seconds: float,
                     quiet: bool = True) -> dict[str, Any]:
-    """host_trainer.evaluate's metrics per tier, each tier cached in vdir/eval_<tier>.json
-    (keyed by the tables' hash and the evaluation settings)."""
+    """host_trainer.evaluation.evaluate's metrics per tier, each tier cached in
+    vdir/eval_<tier>.json (keyed by the tables' hash and the evaluation settings)."""
     from host_trainer.evaluation.evaluate import play_evaluation
 
     sha = hashlib.sha256(tables).hexdigest()
@@ -236,7 +236,7 @@ def evaluate_tables(tables: bytes, vdir: Path, matches: int, seed: int, seconds:
 def run_variant(v: Variant, base: TrainConfig, out: Path, matches: int, seed: int,
                 seconds: float, quiet: bool = True) -> dict[str, Any]:
     """Train, export and evaluate one variant (each step skipped if already done)."""
-    from host_trainer.training.export import atomic_write, export_tables
+    from host_trainer.tools.export import atomic_write, export_tables
 
     cfg = v.config(base)
     vdir = out / v.name
@@ -279,7 +279,7 @@ def run_expert(out: Path, matches: int, seed: int, seconds: float,
 def summarise(result: dict[str, Any]) -> dict[str, Any]:
     """The table row of one variant: per-tier goal difference per match, mean win rate and
     possession over the tiers, success rates pooled over the tiers (successes / attempts,
-    host_trainer.attempts; skill episodes in records made before it), prediction accuracy
+    host_trainer.evaluation.attempts; skill episodes in records made before it), prediction accuracy
     (mean over tiers; None without a predictor), training decision steps/s and wall
     seconds."""
     opp = result["eval"]["opponents"]
@@ -292,7 +292,7 @@ def summarise(result: dict[str, Any]) -> dict[str, Any]:
         row[key] = sum(vals) / len(vals) if vals else None
     row["success"] = {}
     for name in SUCCESS_NAMES:
-        # "attempts" (host_trainer.attempts); records older than it have "episodes"
+        # "attempts" (host_trainer.evaluation.attempts); records older than it have "episodes"
         tried = {t: opp[t].get("attempts", opp[t].get("episodes"))[name] for t in opp}
         started = sum(tried.values())
         won = sum(round((opp[t]["success"][name] or 0.0) * tried[t]) for t in opp)
@@ -414,7 +414,7 @@ def markdown(summary: dict[str, Any]) -> str:
         "## Skills, prediction, training cost",
         "",
         "Success rates are pooled over the four tiers (successes / attempts, "
-        "host_trainer.attempts; successful / started skill episodes in records made "
+        "host_trainer.evaluation.attempts; successful / started skill episodes in records made "
         "before it); "
         "prediction accuracy is the mean over the tiers ('-' without a predictor).",
         "",

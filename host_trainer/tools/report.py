@@ -1,7 +1,7 @@
 """`mirosot report runs/NAME --out DIR`: one directory that shows what a run learned.
 
 DIR/ holds:
-- `team.bin` - the run exported (full q values, host_trainer.export);
+- `team.bin` - the run exported (full q values, host_trainer.tools.export);
 - `eval.json` - `mirosot eval`'s JSON for these tables against every tier;
 - `references.json` - the same JSON for two references played on the same seeds:
   `untrained` (the run's config at trial 0, exported as the run is) and `default` (the
@@ -10,7 +10,7 @@ DIR/ holds:
 - `fig7_*.png` .. `fig11_*.png` - the paper's Fig. 7-11 from the run's metrics;
 - `replay.html` - match 0 against tier1, as the C engine played it (sim.replay_html),
   and `replay_poster.png`, one frame of it;
-- `report.md` (for terminals) and `report.html` (host_trainer/report_html.py: a page
+- `report.md` (for terminals) and `report.html` (host_trainer/tools/report_html.py: a page
   for a browser, also on a phone).
 """
 
@@ -29,24 +29,18 @@ from host_trainer.evaluation.evaluate import (
     resolve_opponents,
     table1_markdown,
 )
-from host_trainer.evaluation.float_policy import FloatPolicy
 from host_trainer.evaluation.plots import load_metrics, write_plots
 from host_trainer.evaluation.quantize_report import agreement_report, format_report
 from host_trainer.method.config import TrainConfig
-from host_trainer.training.export import atomic_write, export_state, load_run, tables_from_state
+from host_trainer.tools.export import atomic_write, export_state, float_policy, load_run
+from host_trainer.tools.report_html import REFERENCES, report_page
+from host_trainer.training.tables import tables_from_state
 
 REPLAY_FRAMES = 6000  # frames kept in the HTML replay (a full match has 36,000)
 TRAIN_LOG = "train_command.json"
 """Written into a run directory by `mirosot train`: one entry per invocation (argv, start,
 seconds, trials before and after), so a report can name the command and its minutes."""
-REFERENCES = {"untrained": "the untrained start (this config at trial 0)",
-              "default": "the shipped default team (--tables default)"}
-PAPER_TABLE1 = {  # the paper's Table 1 (real robots), %: prediction, clear, intercept, shoot, pass
-    "Opponent 1": (86.3, 75.6, 72.2, 66.5, 56.4),
-    "Opponent 2": (90.1, 77.1, 73.1, 65.9, 56.9),
-    "Opponent 3": (84.6, 71.9, 70.6, 62.3, 58.7),
-    "Opponent 4": (85.2, 74.4, 70.2, 64.3, 59.2),
-}
+
 
 
 def untrained_tables(cfg: TrainConfig) -> bytes:
@@ -96,7 +90,6 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
     """Build the report directory (see the module docstring); returns report.md's path.
     `references` = the opponents the two references play ('' = none); `command` = the
     command line that made the report (shown on the page)."""
-    from host_trainer.evaluation.report_html import report_page
     from sim.render import render_png
     from sim.replay_html import write_replay
 
@@ -128,7 +121,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
         render_png(out / "replay_poster.png", recording.robots[k], recording.ball[k],
                    title=f"{title}, {recording.time_s[k]:.1f} s", dpi=60)
         replay, poster = "replay.html", "replay_poster.png"
-    quant = agreement_report(FloatPolicy.from_state(run, pnn), [r.log for r in runs.values()])
+    quant = agreement_report(float_policy(run, pnn=pnn), [r.log for r in runs.values()])
     (out / "quantize.json").write_text(json.dumps(quant, indent=1, sort_keys=True))
     figures = [p.name for p in write_plots(rows, out)]
 
@@ -142,7 +135,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path, matches: int = 4,
            f"{result['seconds']:g} s each, seed {seed}, C engine as on site)", "",
            table1_markdown(result),
            "Shares in %; success rates = successes / attempts in the matches "
-           "(host_trainer/attempts.py, success.py's criteria); '-' = undefined "
+           "(host_trainer/evaluation/attempts.py, success.py's criteria); '-' = undefined "
            "(no attempt / no prediction).", "",
            "## Quantisation", "", format_report(quant), "",
            "## Learning curves (Fig. 7-11)", ""]

@@ -1,4 +1,4 @@
-"""The HTML page of `mirosot report` (host_trainer/report.py): one self-contained file.
+"""The HTML page of `mirosot report` (host_trainer/tools/report.py): one self-contained file.
 
 No script, no network: the page links only files of its own report directory (the
 figures, the replay's poster and the replay page). Sections, in order (the `id`s are
@@ -23,7 +23,11 @@ import html
 import math
 from typing import Any
 
+from host_trainer.evaluation.evaluate import PAPER_TABLE1
 from host_trainer.evaluation.plots import FIGURES, from_games, plotted_key
+
+REFERENCES = {"untrained": "the untrained start (this config at trial 0)",
+              "default": "the shipped default team (--tables default)"}
 
 CSS = """
 :root{--fg:#1d232a;--muted:#5b6570;--line:#d5dbe1;--band:#f3f6f8;--ours:#0b5cad;
@@ -81,7 +85,7 @@ CAPTIONS = {
     "fig10_ball_in_opponent_half.png": "Share of the frames with the ball in the half we "
     "attack.",
     "fig11_success_rates.png": "Success rates of the skill episodes of clear, intercept, "
-    "shoot and pass in training (host_trainer/success.py; the match statistic of Table 1 "
+    "shoot and pass in training (host_trainer/method/success.py; the match statistic of Table 1 "
     "counts attempts instead).",
 }
 
@@ -167,9 +171,10 @@ def table1_section(result: dict[str, Any], paper: dict[str, tuple[float, ...]]) 
                    + "".join(f"<td>{v:.1f}</td>" for v in prow) + "</tr>")
     out.append("</tbody></table></div>")
     out.append('<p class="muted">Ours: success = completions / attempts in the evaluation '
-               "matches (host_trainer/attempts.py; \"of N\" = attempts), prediction = the "
-               "engine's PNN prediction against the action taken; tier1..tier4 stand in for "
-               "the paper's opponents 1..4, whose strength the paper does not give. Paper: "
+               "matches (host_trainer/evaluation/attempts.py; \"of N\" = attempts), "
+               "prediction = the engine's PNN prediction against the action taken; tier1..tier4 "
+               "stand in for the paper's opponents 1..4, whose strength the paper does not give. "
+               "Paper: "
                "real robots in tournament games (its Table 1).</p>")
     out.append('<h3>Match statistics</h3><div class="scroll"><table id="table1-matches">'
                '<thead><tr><th class="name">Opponent</th><th>Goals</th><th>Goal diff / '
@@ -297,7 +302,7 @@ def run_section(run: Any, train_log: list[dict[str, Any]], command: str) -> list
     if command:
         out.append(f"<p>This report: <code>{esc(command)}</code></p>")
     out.append("<h3>Config</h3><p class=\"muted\">The run's TrainConfig (config.json) as "
-               "TOML; every field is documented in host_trainer/config.py.</p>")
+               "TOML; every field is documented in host_trainer/method/config.py.</p>")
     out.append(f"<pre id=\"config\">{esc(config_toml(run.config.to_dict()))}</pre>")
     return out
 
@@ -307,8 +312,6 @@ def report_page(*, run_name: str, run: Any, summary: dict[str, Any], result: dic
                 figures: list[str], replay: str | None, poster: str | None,
                 train_log: list[dict[str, Any]], command: str) -> str:
     """The whole page (module docstring) as a string."""
-    from host_trainer.evaluation.report import PAPER_TABLE1, REFERENCES
-
     labels = {"untrained": "untrained start", "default": "shipped default"}
     body = [f"<h1>Run <code>{esc(run_name)}</code></h1>",
             f'<p class="muted">{run.trial} of {run.config.trials} trials trained; '

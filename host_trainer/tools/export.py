@@ -24,7 +24,7 @@ From the run's checkpoint (its latest state) the tables carry:
   neighbouring rules (docs/training.md "Which decisions did learning change").
   With `--safe` the consequents are the expert rule base's, each changed only where the
   run's probes show another action better at a family-wise confidence
-  (`--confidence`, default 0.95; host_trainer/action_stats.py), played as `--vote`.
+  (`--confidence`, default 0.95; host_trainer/training/action_stats.py), played as `--vote`.
   `--balance` weighs the opponents equally (runs grouped by the opponents they played),
   `--guard RUN` blocks a change that RUN's probes show harmful, and `--confirm RUN`
   tests on RUN's probes only the changes the others screened.
@@ -58,13 +58,14 @@ from typing import Any
 
 import numpy as np
 
+from host_trainer.evaluation.float_policy import FloatPolicy
 from host_trainer.method.config import TrainConfig
 from host_trainer.method.pnn import PNN
 from host_trainer.training.action_stats import BASELINE, ActionStats, Comparison, safe_consequents
+from host_trainer.training.tables import greedy_consequents, tables_from_state
 from sim.engine_team import expert_consequents  # the fallback and the gate's baseline
 
 CHECKPOINT = "checkpoint.npz"
-Q_TARGET = 8192.0  # max |q| after scaling: headroom below Q16's 32768 for rounding sums
 
 
 @dataclass
@@ -77,7 +78,7 @@ class RunState:
     q: np.ndarray  # (4, 729, 6, 6^m)
     pnn: PNN
     action_stats: ActionStats | None = None
-    """The run's probe statistics (host_trainer/action_stats.py), None if it has none."""
+    """The run's probe statistics (host_trainer/training/action_stats.py), None if it has none."""
 
     @property
     def shared_q(self) -> np.ndarray:
@@ -145,70 +146,21 @@ def policy_pnn(run: RunState, rounds: int = 5) -> tuple[PNN, int, bool]:
     return pnn, moved, settled
 
 
-def greedy_consequents(q_shared: np.ndarray, fallback: np.ndarray) -> np.ndarray:
-    """(729,) own action 1..6 of each rule's maximum-q joint action (Sect. 2.3); a rule
-    whose q block is constant keeps `fallback`."""
-    flat = q_shared.reshape(q_shared.shape[0], -1)  # own action major: index // 6^m
-    k = q_shared.shape[-1]
-    own = np.argmax(flat, axis=1) // k + 1  # first maximum: the lower action on ties
-    constant = flat.max(axis=1) == flat.min(axis=1)
-    return np.where(constant, fallback, own).astype(np.int64)
-
-
-def table_params(cfg: TrainConfig) -> np.ndarray:
-    """The 77 parameter floats: the default tables' with the run's overrides."""
-    import engine_c
-    from engine_c.tables import PARAM_INDEX, read_tables
-
-    params = read_tables(engine_c.default_tables()).params_raw / 65536.0  # exact in float64
-    overrides = {"decision_period": float(cfg.decision_frames), "rule_prune": cfg.rule_prune,
-                 "selection_mode": 1.0 if cfg.selection == "qmax" else 0.0,
-                 "pnn_sigma": cfg.pnn_sigma, "pnn_lambda1": cfg.pnn_lambda1,
-                 "pnn_lambda2": cfg.pnn_lambda2}
-    for name, value in overrides.items():
-        params[PARAM_INDEX[name]] = value
-    return params
-
-
-def q_scale(q: np.ndarray) -> float:
-    """c > 0 with max |c q| = Q_TARGET (1 for an all-zero block)."""
-    top = float(np.abs(q).max()) if q.size else 0.0
-    return Q_TARGET / top if top > 0.0 else 1.0
-
-
-def tables_from_state(cfg: TrainConfig, q: np.ndarray, pnn: PNN, compact: bool = False,
-                      scale_q: bool = True, vote: bool = False,
-                      consequents: np.ndarray | None = None) -> tuple[bytes, float]:
-    """(table bytes, q scale) of a learning state: the four agents' q (4, 729, 6, 6^m)
-    and the PNN, as the module docstring describes (also the self-play snapshot).
-    `consequents` (vote only) replaces the greedy consequents of q."""
-    import engine_c
-    from engine_c.make_default import one_hot_votes
-    from engine_c.tables import PARAM_INDEX, build_tables, read_tables
-
-    if compact and vote:
-        raise ValueError("choose one of compact (Eq 15, 26) and vote (one-hot q-max)")
-    base = read_tables(engine_c.default_tables())
-    shared = q.mean(axis=0)
-    if consequents is not None and not vote:
-        raise ValueError("given consequents are exported as a vote only")
-    cons = (greedy_consequents(shared, expert_consequents()) if consequents is None
-            else np.asarray(consequents, dtype=np.int64))
-    params = table_params(cfg)
-    if vote:  # as the expert rule base: q-max over one-hot q, no teammates, no PNN
-        params[PARAM_INDEX["selection_mode"]] = 1.0
-        form: dict[str, Any] = {"q_values": one_hot_votes(cons), "n_joint_teammates": 0}
-        scale = 1.0
-    else:
-        scale = q_scale(shared) if scale_q and not compact else 1.0
-        form = {"q_values": None if compact else (scale * shared).reshape(729, -1),
-                "n_joint_teammates": cfg.n_joint_teammates, "pnn_samples": pnn.stored(),
-                "pnn_class_counts": [int(v) for v in pnn.class_count],
-                "pnn_losses": [float(v) for v in pnn.losses()],
-                "pnn_max_per_class": cfg.pnn_max_per_class}
-    data = build_tables(cons, mf_a=base.mf_a, mf_b=base.mf_b, mf_c=base.mf_c, params=params,
-                        **form)
-    return data, scale
+def float_policy(run: RunState | str | Path, compact: bool = False,
+                 pnn: PNN | None = None) -> FloatPolicy:
+    """The float decision rule of a run (a run directory or a loaded run): its float q,
+    before quantisation, the consequents of the export and `pnn`, by default the PNN the
+    export writes (`policy_pnn`): what `mirosot export` of the run approximates in fixed
+    point (host_trainer/evaluation/float_policy.py). `compact`: the consequents alone."""
+    if not isinstance(run, RunState):
+        run = load_run(run)
+    if pnn is None:
+        pnn = policy_pnn(run)[0]
+    a, b, c, _ = run.memberships
+    cfg = run.config
+    # the unscaled float q: the export's positive scale changes no decision
+    return FloatPolicy(a, b, c, cfg.rule_prune, cfg.selection, run.consequents(),
+                       None if compact else run.shared_q, cfg.n_joint_teammates, pnn)
 
 
 def export_tables(run_dir: str | Path, compact: bool = False, scale_q: bool = True,

@@ -77,7 +77,8 @@ def run_lock(run_dir: Path) -> Iterator[None]:
 def train_probe(config_path: str, out_dir: str) -> dict[str, Any]:
     """Train (or resume, or only load a finished) probe run; its trials and wall time."""
     from host_trainer.method.config import TrainConfig
-    from host_trainer.training.train import CHECKPOINT, run_training
+    from host_trainer.training.run import run_training
+    from host_trainer.training.train import CHECKPOINT
 
     cfg = TrainConfig.from_toml(config_path)
     start = time.perf_counter()
@@ -134,7 +135,7 @@ def learned_rules_text(summary: dict[str, Any], command: str) -> str:
         "# The learned part of the shipped default team: rules whose action differs from",
         "# expert.rules. engine_c/make_default.py compiles expert.rules, then these lines",
         "# over it, into default.bin. Written by `mirosot default-team --install`",
-        "# (host_trainer/default_team.py, docs/training.md \"The shipped default team\");",
+        "# (host_trainer/tools/default_team.py, docs/training.md \"The shipped default team\");",
         "# re-run that rather than edit by hand. Each change is a rule where probes of the",
         "# expert team (uniform random actions on 3 % of its decisions) gave the new action",
         "# a larger team return (Eq 32, discounted over ~5 s) than the expert's action:",
@@ -158,7 +159,7 @@ def build_default_team(out_dir: str | Path, jobs: int | None = None, install: bo
                        log: Any = sys.stderr) -> dict[str, Any]:
     """Steps 1-3 of the module docstring; the summary (also written to team.json)."""
     from engine_c.rules import LEARNED_RULES_PATH
-    from host_trainer.training.export import atomic_write, export_safe
+    from host_trainer.tools.export import atomic_write, export_safe
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -190,7 +191,7 @@ def install_learned_rules(text: str) -> dict[str, Any]:
     """Write engine_c/data/learned.rules and the default.bin compiled from it."""
     from engine_c.make_default import DEFAULT_PATH, default_table_bytes
     from engine_c.rules import LEARNED_RULES_PATH, compile_rules, expert_text
-    from host_trainer.training.export import atomic_write
+    from host_trainer.tools.export import atomic_write
 
     compile_rules(text, base=compile_rules(expert_text()))  # RuleError before any write
     atomic_write(LEARNED_RULES_PATH, text.encode())
