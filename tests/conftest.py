@@ -45,6 +45,9 @@ def pytest_configure(config: pytest.Config) -> None:
     seed = run_seed(config.getoption("hypothesis_seed", None), os.environ.get("HYPOTHESIS_SEED"))
     core.global_force_seed = seed  # type: ignore[attr-defined]
     config.stash[SEED_KEY] = seed
+    # pytest-xdist's workers start after this hook and inherit the environment: every
+    # worker then forces the seed that this process prints
+    os.environ["HYPOTHESIS_SEED"] = str(seed)
 
 
 SEED_KEY = pytest.StashKey[int]()

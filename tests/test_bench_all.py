@@ -128,6 +128,7 @@ def test_child_timeout_is_an_outcome(tmp_path: Path) -> None:
         os.kill(pid, 0)  # killed and reaped, not left running
 
 
+@pytest.mark.slow
 def test_quick_real_benches_through_child_processes(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     names = ["sim", "skills", "bridge"]

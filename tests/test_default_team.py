@@ -16,8 +16,8 @@ import pytest
 import engine_c
 from engine_c import make_default, rules
 from engine_c.tables import read_tables
-from host_trainer.tools.default_team import Probe, build_default_team, install_learned_rules
 from host_trainer.tools import default_team
+from host_trainer.tools.default_team import Probe, build_default_team, install_learned_rules
 
 TINY = """seed = {seed}
 matches = 2
@@ -61,6 +61,7 @@ def shipped_paths(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     return data
 
 
+@pytest.mark.slow
 def test_pipeline_writes_the_team_and_resumes(tmp_path: Path, shipped_paths: Path,
                                               monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(default_team.EXPORT_OPTIONS, "t_min", 0.0)  # change most tested rules

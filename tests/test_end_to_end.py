@@ -80,6 +80,7 @@ def long_match(tmp_path_factory: pytest.TempPathFactory) -> Match:
     return play(tmp_path_factory.mktemp("e2e"), "thirty", seconds=30.0, seed=3)
 
 
+@pytest.mark.slow
 def test_thirty_second_match_runs_through_every_part(long_match: Match) -> None:
     r = long_match.result
     assert r.connected and r.connections == 1
@@ -92,6 +93,7 @@ def test_thirty_second_match_runs_through_every_part(long_match: Match) -> None:
     assert long_match.loop.counters.engine_errors == 0
 
 
+@pytest.mark.slow
 def test_thirty_second_log_replays_identically(long_match: Match, tmp_path: Path) -> None:
     report = verify(long_match.log, default_tables())
     assert report.identical, report.summary()
@@ -101,6 +103,7 @@ def test_thirty_second_log_replays_identically(long_match: Match, tmp_path: Path
     assert "frames" in (tmp_path / "replay.html").read_text()
 
 
+@pytest.mark.slow
 def test_truncated_log_replays_its_whole_records(long_match: Match, tmp_path: Path,
                                                  capsys: pytest.CaptureFixture[str]) -> None:
     data = long_match.log.read_bytes()

@@ -199,6 +199,7 @@ def test_cli_bench_quick_prints_one_json_object(capsys: pytest.CaptureFixture) -
     assert set(report["scaling"]) == {"1", "4"}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("strong", "weak"), [("tier2", "tier1"), ("tier4", "tier2")])
 def test_tier_ordering_holds_where_it_is_decisive(strong: str, weak: str) -> None:
     """The claimed ordering on the pairings that decide it in a few short matches

@@ -22,6 +22,7 @@ def test_parse_changes() -> None:
             parse_changes(bad)
 
 
+@pytest.mark.slow
 def test_a_change_to_the_expert_consequent_changes_nothing() -> None:
     """Both arms play the same trials: with no real change every number is equal, so a
     difference in the study comes from the change, not from the seeds."""
@@ -34,6 +35,7 @@ def test_a_change_to_the_expert_consequent_changes_nothing() -> None:
     assert same["base_trials"][0]["decisions"] > 0
 
 
+@pytest.mark.slow
 def test_a_real_change_plays_differently() -> None:
     # every rule to clear: a team that only clears plays another game
     result = run_study(TINY, {j: 5 for j in range(729)}, "tier4", 2)
@@ -42,6 +44,7 @@ def test_a_real_change_plays_differently() -> None:
                                                              "difference_se"}
 
 
+@pytest.mark.slow
 def test_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     cfg = tmp_path / "tiny.toml"
     cfg.write_text("seed = 1\nmatches = 2\ntrial_seconds = 5.0\ndecision_frames = 3\n"

@@ -81,6 +81,7 @@ def test_variant_list_is_the_issues() -> None:
         variants(replace(base, n_joint_teammates=0))
 
 
+@pytest.mark.slow
 def test_tiny_ablation_end_to_end_and_resume(tmp_path: Path) -> None:
     from engine_c.tables import read_tables
 
@@ -118,6 +119,7 @@ def test_tiny_ablation_end_to_end_and_resume(tmp_path: Path) -> None:
             == [{k: v for k, v in r.items() if k not in strip} for r in summary["rows"]])
 
 
+@pytest.mark.slow
 def test_bench_ablations_quick_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from mirosot.cli import main
 

@@ -260,6 +260,7 @@ def test_bad_input_is_refused() -> None:
 
 # --- a real evaluation -----------------------------------------------------------------
 
+@pytest.mark.slow
 def test_expert_team_rates_in_matches_are_not_near_zero() -> None:
     """The skill-episode measure gave the expert team 0-5 % in matches; completions over
     attempts must give it rates of the order of its scenario successes."""

@@ -60,6 +60,7 @@ def _final(out: Path) -> dict[str, np.ndarray]:
     return arrays
 
 
+@pytest.mark.slow
 def test_resume_in_fresh_process_is_bit_identical(tmp_path: Path) -> None:
     cfg = TrainConfig(**TINY)
     straight = tmp_path / "straight"
@@ -80,6 +81,7 @@ def test_resume_in_fresh_process_is_bit_identical(tmp_path: Path) -> None:
     assert (straight / "metrics.json").read_text() == (split / "metrics.json").read_text()
 
 
+@pytest.mark.slow
 def test_kill_during_run_then_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """`mirosot train` as a subprocess, SIGKILLed right after its first checkpoint, then
     `mirosot train --resume` (through the CLI, in-process): the same final state as an

@@ -188,6 +188,7 @@ def test_goal_reward_alone_learns_to_shoot_where_shooting_scores() -> None:
     assert set(np.flatnonzero(np.any(fq.q[0] != start[0], axis=(1, 2))).tolist()) <= fired
 
 
+@pytest.mark.slow
 def test_goals_only_trial_moves_q_and_reaches_the_pnn() -> None:
     """The issue-18 symptom as a regression test, in real matches: every reward weight 0
     but Eq 27's and q from 0, so every TD error is 0 until a goal pays (r + gamma V(s') -

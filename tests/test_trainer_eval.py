@@ -54,6 +54,7 @@ def test_expert_tables_are_the_rule_base_alone(capsys: pytest.CaptureFixture[str
     assert expert_tables() != engine_c.default_tables()  # the shipped team changes rules
 
 
+@pytest.mark.slow
 def test_same_seed_same_result_other_seed_other_play(tmp_path: Path,
                                                      capsys: pytest.CaptureFixture[str]) -> None:
     args = ["--opponent", "tier3", "--matches", "1", "--seconds", "10"]
@@ -159,6 +160,7 @@ def test_play_evaluation_counts_add_up() -> None:
         assert (v is None) == (m["attempts"][name] == 0)
 
 
+@pytest.mark.slow
 def test_same_result_however_the_matches_are_batched_or_spread() -> None:
     """Each match is seeded by (seed, its id) alone (sim/streams.py): the eval numbers of
     two opponents planned together in one batch, cut into batches of one match, and one

@@ -48,6 +48,7 @@ def test_rows_hold_the_games_of_the_tables_of_that_moment(tmp_path: Path) -> Non
     assert trainer.rows[-1]["eval_opponent"] == trainer.rows[-1]["tier"]
 
 
+@pytest.mark.slow
 def test_resume_replays_the_same_games(tmp_path: Path) -> None:
     cfg = TrainConfig(**TINY)
     straight, split = tmp_path / "straight", tmp_path / "split"
@@ -79,6 +80,7 @@ def test_config_refuses_games_it_cannot_play(bad: dict[str, object], match: str)
         TrainConfig(**{**TINY, **bad})
 
 
+@pytest.mark.slow
 def test_parallel_run_plays_its_merged_tables(tmp_path: Path) -> None:
     from host_trainer.training.parallel import ParallelTrainer, ProcessPool
 

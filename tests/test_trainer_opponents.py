@@ -105,6 +105,7 @@ def test_warm_start_values() -> None:
     assert np.all(Learner(TrainConfig(n_joint_teammates=1)).fq.q == 0.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("m", [1, 3])
 def test_warm_start_exports_the_expert_team(tmp_path: Path, m: int) -> None:
     """At trial 0 the exported greedy policy (q-max, the expert decision period) takes
@@ -189,6 +190,7 @@ def test_config_accepts_engine_opponents() -> None:
             TrainConfig(**bad)  # type: ignore[arg-type]
 
 
+@pytest.mark.slow
 def test_selfplay_snapshot_and_resume_bit_identical(tmp_path: Path) -> None:
     cfg = TrainConfig(**TINY)  # type: ignore[arg-type]
     straight = tmp_path / "straight"
@@ -217,6 +219,7 @@ def test_selfplay_snapshot_and_resume_bit_identical(tmp_path: Path) -> None:
     assert (straight / "metrics.json").read_text() == (split / "metrics.json").read_text()
 
 
+@pytest.mark.slow
 def test_selfplay_parallel_resume_bit_identical(tmp_path: Path) -> None:
     cfg = TrainConfig(**dict(TINY, workers=2, curriculum=["self"], trials=3))  # type: ignore[arg-type]
     straight = tmp_path / "straight"

@@ -180,6 +180,7 @@ def _arrays(out: Path) -> tuple[dict[str, np.ndarray], dict]:
     return load_checkpoint(out / CHECKPOINT)
 
 
+@pytest.mark.slow
 def test_two_workers_deterministic_and_shared(straight: Path, tmp_path: Path) -> None:
     again = run_training(TrainConfig(**TINY), tmp_path / "again", progress=False)
     a, meta = _arrays(straight)
@@ -197,6 +198,7 @@ def test_two_workers_deterministic_and_shared(straight: Path, tmp_path: Path) ->
     assert not np.array_equal(one.learner.fq.q, q)  # other seeds per worker: another run
 
 
+@pytest.mark.slow
 def test_resume_with_two_workers_is_bit_identical(straight: Path, tmp_path: Path) -> None:
     split = tmp_path / "split"
     run_training(TrainConfig(**TINY), split, progress=False, stop_after=3)

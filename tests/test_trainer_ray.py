@@ -33,6 +33,7 @@ def test_missing_ray_is_a_clear_error(tmp_path: Path, monkeypatch: pytest.Monkey
                  "--no-progress", "--ray", "auto"]) == 2
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not HAS_RAY, reason="ray is not installed (the optional 'cluster' extra: "
                                         "pip install 'mirosot-masrl[cluster]')")
 def test_ray_run_equals_local_workers(tmp_path: Path) -> None:

@@ -18,6 +18,7 @@ TINY = dict(seed=2, matches=2, trials=2, trial_seconds=4.0, n_joint_teammates=1,
             workers=1)  # the single-process path; tests/test_trainer_parallel.py covers W > 1
 
 
+@pytest.mark.slow
 def test_tiny_run_is_deterministic_and_learns(tmp_path: Path) -> None:
     cfg = TrainConfig(**TINY)
     a = run_training(cfg, tmp_path / "a", progress=False)

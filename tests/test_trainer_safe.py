@@ -249,6 +249,7 @@ def test_gate_refusals() -> None:
     assert ActionStats.from_arrays({}) is None
 
 
+@pytest.mark.slow
 def test_probes_after_the_warm_start_only(tmp_path: Path) -> None:
     """No statistics in the warm start; after it probes of every action are credited,
     and the baseline far more often."""
@@ -264,10 +265,12 @@ def test_probes_after_the_warm_start_only(tmp_path: Path) -> None:
     assert stats.w[:, BASELINE].sum() > probes.sum()
 
 
+@pytest.mark.slow
 def test_probes_resume_bit_identical(tmp_path: Path) -> None:
     assert_resume_bit_identical(TrainConfig(**TINY), tmp_path, 3, "action_stats_s")
 
 
+@pytest.mark.slow
 def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """--safe writes one-hot q-max tables whose consequents are the expert's except the
     reported changes; the engine loads them. A run without probes is refused."""
@@ -303,6 +306,7 @@ def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     assert "need --safe" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_export_safe_pools_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """--pool adds another run's units (the tested count can only grow); runs whose probes
     mean something else (another hold length) are refused."""
@@ -382,6 +386,7 @@ def test_a_probe_holds_even_the_greedy_action() -> None:
     assert hold.left.tolist() == [[2, 3, 2, 0]]  # agent 0 still in its first hold
 
 
+@pytest.mark.slow
 def test_export_safe_balance_and_guard(tmp_path: Path,
                                        capsys: pytest.CaptureFixture[str]) -> None:
     """--balance groups the runs by the opponents they played; --guard adds guard groups
