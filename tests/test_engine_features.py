@@ -4,6 +4,7 @@ and the fixed-point values against a float reference of the paper's formulas."""
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import pytest
 from engine_strategies import (
@@ -17,7 +18,7 @@ from engine_strategies import (
     points,
     robots,
 )
-from hypothesis import HealthCheck, assume, example, given, seed, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import sim.field as field
@@ -133,6 +134,45 @@ def test_guards_ball_at_rest_zero_and_equal_distances() -> None:
 
 
 # --- float reference of Eq 20-25 ---------------------------------------------
+#
+# The paper's formulas in double precision on the engine's own quantised inputs. Where the
+# two part, which one is right (robots and the ball stacked within a few mm, robots facing
+# the ball almost exactly: most of what hypothesis draws in a field):
+#
+# - Values: the float formula is the reference. Each s_i is within FLOAT_LSB_BOUND of it,
+#   plus what the inputs' own rounding carries through an ill-conditioned ratio: every
+#   angle the engine uses is a Q16 number within ANGLE_ERR_LSB of the true angle and every
+#   distance within DIST_ERR_LSB (docs/fixed-point.md), and a ratio num / den moves by up
+#   to err * (1 + r) / den under those errors. With two robots facing the ball almost
+#   exactly (a_RB = 40 LSB against a_HRB = 786 LSB) that alone can move s4 by 126 LSB
+#   (36 seen); it is not the engine's error, so the bound grows by it (`Term.tol`, from
+#   the float formula's derivative, per example). The fresh-seed failures left when the
+#   test was unpinned were of this kind (s4 25-36 LSB off, a mate facing the ball to 0.012
+#   rad).
+# - Choices: the engine is the reference within its own resolution. The best-placed
+#   opponent / teammate is an argmin of posture costs d + w * a that the engine knows to
+#   within DIST_ERR_LSB + w * ANGLE_ERR_LSB + 0.5 LSB each; costs within twice that of
+#   the least (`tie_mm`, 0.0046 mm at w = 100) are a tie of the formula itself, so the
+#   test accepts the engine's pick of any of them (it must be one of them) and checks
+#   s3 / s4 against the float value for the robot the engine picked.
+# - Branches: within 1 mm (1 mrad, 1 mm/s) of a threshold where a formula jumps (a guard
+#   eps, the rest speed, an OFI step) the component that branch decides is not checked in
+#   that example; the other components are.
+
+DIST_ERR_LSB = 0.5  # q16_hypot
+# q16_atan2 1.5, a wrap by Q16_TWO_PI (0.83 LSB short of 2 pi), a fold by Q16_PI (0.42)
+ANGLE_ERR_LSB = 3.0
+MM, MRAD = 1.0, 1e-3  # a branch this close decides nothing in the test (see above)
+
+
+@dataclass
+class Term:
+    """One component's float value, the LSBs the inputs' rounding may add to the bound,
+    and the distance (in MM / MRAD units) from the nearest branch that decides it."""
+
+    value: float
+    tol: float = 0.0
+    margin: float = math.inf
 
 
 def _fold(a: float) -> float:
@@ -140,10 +180,19 @@ def _fold(a: float) -> float:
     return math.pi - a if a > math.pi / 2 else a
 
 
-def _ratio(num: float, den: float, eps: float) -> float:
-    if den < eps:
-        return 1.0 if num < eps else 64.0
-    return min(num / den, 64.0)
+def _exp_ratio(tau: float, num: float, den: float, eps: float, err: float, unit: float) -> Term:
+    """exp(-tau * geom_ratio(num, den, eps)) for num, den known to within err each."""
+    if den < eps:  # geom_ratio's guard: 1 for two quantities below eps, else the cap 64
+        near = min(eps - den, abs(num - eps)) / unit
+        return Term(math.exp(-tau * (1.0 if num < eps else 64.0)), 0.0, near)
+    r = num / den
+    dr = err * (1.0 + r) / (den - err)
+    return Term(math.exp(-tau * min(r, 64.0)),
+                tau * math.exp(-tau * max(min(r, 64.0) - dr, 0.0)) * dr * Q, (den - eps) / unit)
+
+
+def _mean(a: Term, b: Term) -> Term:
+    return Term(0.5 * (a.value + b.value), 0.5 * (a.tol + b.tol), min(a.margin, b.margin))
 
 
 def _posture(r: Robot, bx: float, by: float, w: float) -> tuple[float, float, float]:
@@ -175,56 +224,62 @@ def _ofi_float(p: FeatureParams, theirs: list[Robot], px: float, py: float, tx: 
     return ofi
 
 
-def float_features(p: FeatureParams, f: Frame, b: Ball, player: int) -> tuple[list[float], float]:
-    """Eq 20-25 in double precision with the engine's definitions; returns (s, the smallest
-    distance of any discrete decision from its boundary, in mm or rad)."""
-    margins: list[float] = []
+def float_features(p: FeatureParams, f: Frame, b: Ball, player: int) -> list[dict[int, Term]]:
+    """Eq 20-25 in double precision with the engine's definitions: per s_i, the Term of
+    each choice the engine may make within its resolution, keyed by the robot it picks
+    (s3: best opponent, s4: best teammate, -1 when there is none; -1 for the others)."""
     tau = [v / Q for v in (p.tau1, p.tau2, p.tau31, p.tau32, p.tau41, p.tau42, p.tau5, p.tau6)]
     w = p.posture_w / Q
+    eps_mm, eps_rad = gg.EPS_MM / Q, gg.EPS_RAD / Q
+    d_err, a_err = DIST_ERR_LSB / Q, ANGLE_ERR_LSB / Q
+    tie_mm = 2 * (DIST_ERR_LSB + w * ANGLE_ERR_LSB + 0.5) / Q  # two costs, each d + w * a
     bx, by, vx, vy = b.x / Q, b.y / Q, b.vx / Q, b.vy / Q
     me = f.ours[player]
     hl = field.HALF_LENGTH
-    s1 = math.exp(-tau[0] * _ratio(math.hypot(bx + hl, by), math.hypot(bx - hl, by), 1.0))  # Eq 20
+    s1 = _exp_ratio(tau[0], math.hypot(bx + hl, by), math.hypot(bx - hl, by), eps_mm,
+                    d_err, MM)  # Eq 20
     speed = math.hypot(vx, vy)
-    margins.append(abs(speed - max(p.rest_speed / Q, 1.0)))
-    if speed < max(p.rest_speed / Q, 1.0):
+    rest = max(p.rest_speed / Q, eps_mm)
+    if speed < rest:
         theta_bv = math.pi / 2
     else:
         theta_bv = abs(math.remainder(math.atan2(vy, vx) - math.atan2(-by, hl - bx), 2 * math.pi))
-    s2 = min(max(tau[1] * theta_bv / math.pi, 0.0), 1.0)  # Eq 21
+    s2 = Term(min(max(tau[1] * theta_bv / math.pi, 0.0), 1.0), 0.0, abs(speed - rest) / MM)
     _, d_rb, a_rb = _posture(me, bx, by, w)
 
-    def rel(t_d: float, t_a: float, rivals: list[Robot]) -> float:
+    def rel(t_d: float, t_a: float, rivals: dict[int, Robot]) -> dict[int, Term]:
         if not rivals:
-            return 1.0
-        costs = sorted((_posture(r, bx, by, w), i) for i, r in enumerate(rivals))
-        if len(costs) > 1:
-            margins.append(costs[1][0][0] - costs[0][0][0])
-        _, d, a = costs[0][0]
-        return 0.5 * (math.exp(-t_d * _ratio(d_rb, d, 1.0))
-                      + math.exp(-t_a * _ratio(a_rb, a, 0.01)))
+            return {-1: Term(1.0)}
+        post = {i: _posture(r, bx, by, w) for i, r in rivals.items()}
+        least = min(c for c, _, _ in post.values())
+        return {i: _mean(_exp_ratio(t_d, d_rb, d, eps_mm, d_err, MM),
+                         _exp_ratio(t_a, a_rb, a, eps_rad, a_err, MRAD))
+                for i, (c, d, a) in post.items() if c <= least + tie_mm}  # Eq 22 / 23
 
-    s3 = rel(tau[2], tau[3], [r for r in f.theirs if r.seen])  # Eq 22
-    s4 = rel(tau[4], tau[5], [r for i, r in enumerate(f.ours) if r.seen and i >= 1 and i != player])
+    s3 = rel(tau[2], tau[3], {i: r for i, r in enumerate(f.theirs) if r.seen})
+    mates = {i: r for i, r in enumerate(f.ours) if r.seen and i >= 1 and i != player}
+    s4 = rel(tau[4], tau[5], mates)
     mx, my = me.x / Q, me.y / Q
-    s5 = math.exp(-tau[6] * _ratio(math.hypot(mx + hl, my), math.hypot(mx - hl, my), 1.0))  # Eq 24
+    s5 = _exp_ratio(tau[6], math.hypot(mx + hl, my), math.hypot(mx - hl, my), eps_mm,
+                    d_err, MM)  # Eq 24
+    margins: list[float] = []
     ofi_g = _ofi_float(p, f.theirs, bx, by, hl, 0.0, margins)
-    passes = [_ofi_float(p, f.theirs, bx, by, r.x / Q, r.y / Q, margins)
-              for i, r in enumerate(f.ours) if r.seen and i >= 1 and i != player]
+    passes = [_ofi_float(p, f.theirs, bx, by, r.x / Q, r.y / Q, margins) for r in mates.values()]
     ofi_r = max(passes) if passes else 0.0
     # Eq 25's ratio of two small Q16 OFIs carries their relative rounding error (0.5 LSB in
     # each): below 2000 LSB (0.03) that alone can exceed the bound, so it counts as a boundary.
     # Without a pass candidate ofi_r is exactly 0 and the ratio turns on ofi_g alone: a
     # shot blocked to within 2000 LSB of 0 is the same boundary (s6 1.0 against 0.368 seen).
     margins.append((min(ofi_g, ofi_r) if passes else ofi_g) * Q - 2000.0)
-    s6 = math.exp(-tau[7] * _ratio(ofi_r, ofi_g, 1 / Q))  # Eq 25
-    return [s1, s2, s3, s4, s5, s6], min(margins) if margins else math.inf
+    ratio = (1.0 if ofi_r < 1 / Q else 64.0) if ofi_g < 1 / Q else min(ofi_r / ofi_g, 64.0)
+    s6 = Term(math.exp(-tau[7] * ratio), 0.0, min(margins))  # Eq 25
+    return [{-1: s1}, {-1: s2}, s3, s4, {-1: s5}, {-1: s6}]
 
 
-# Documented bound (docs/engine.md): away from decision boundaries, every s_i is within
-# FLOAT_LSB_BOUND Q16 LSBs of the float formula computed from the same quantised inputs.
+# Documented bound (docs/engine.md): every s_i is within FLOAT_LSB_BOUND Q16 LSBs (plus
+# Term.tol, the inputs' own rounding through an ill-conditioned ratio) of the float formula
+# computed from the same quantised inputs, away from its branches.
 FLOAT_LSB_BOUND = 24  # measured worst case: 16.4 LSB over 5000 random in-field worlds
-SEED_FEATURES = 1  # passes; seeds 2 and 3 passed too (session 10)
 FIELD_COORD = st.integers(-1100 * Q, 1100 * Q)
 
 
@@ -234,14 +289,23 @@ def field_robots(draw: st.DrawFn) -> Robot:
                  draw(st.integers(-900 * Q, 900 * Q)), draw(st.integers(-205887, 205887)))
 
 
-# One fixed seed and no example database for now: with fresh seeds this test finds
-# float-vs-fixed differences in degenerate worlds (robots and the ball stacked within a
-# few mm: s6 1.0 against 0.368 with the shot blocked to 0, s3 / s4 picking another
-# robot among stacked ones) in about one run of four. Open (issue 21): decide which side
-# is right there, then draw fresh seeds again.
-@seed(SEED_FEATURES)
-@settings(max_examples=300, suppress_health_check=[HealthCheck.filter_too_much],
-          database=None)
+def check_float_bound(got: gf.Features, ref: list[dict[int, Term]]) -> int:
+    """Asserts got against ref (see above); returns how many components it checked."""
+    checked = 0
+    for i, choices in enumerate(ref):
+        pick = {2: got.best_opponent, 3: got.best_mate}.get(i, -1)
+        assert pick in choices, (i + 1, "the engine picked a robot outside the tie", pick,
+                                 sorted(choices))
+        term = choices[pick]
+        if term.margin <= 1.0:
+            continue  # within 1 mm / 1 mrad / 1 mm/s of a branch of this s_i
+        assert abs(got.s[i] - term.value * Q) <= FLOAT_LSB_BOUND + term.tol, (
+            i + 1, got.s[i] / Q, term)
+        checked += 1
+    return checked
+
+
+@settings(max_examples=300, database=None)
 @given(st.lists(field_robots(), min_size=5, max_size=5),
        st.lists(field_robots(), min_size=5, max_size=5), FIELD_COORD,
        st.integers(-900 * Q, 900 * Q), st.integers(-3000 * Q, 3000 * Q),
@@ -251,11 +315,8 @@ def test_features_within_lsb_of_float_formulas(ours: list[Robot], theirs: list[R
     ours[player] = Robot(1, ours[player].x, ours[player].y, ours[player].theta)
     f = Frame(ball_seen=1, ball_x=bx, ball_y=by, ours=ours, theirs=theirs, game_state=1)
     b = Ball(bx, by, vx, vy)
-    ref, margin = float_features(DEFAULT_PARAMS, f, b, player)
-    assume(margin > 1.0)  # within 1 mm / 1 mm/s of a boundary the two may branch apart
     got = gf.mirosot_features_player(DEFAULT_PARAMS, f, b, player)
-    for i, (s, r) in enumerate(zip(got.s, ref, strict=True)):
-        assert abs(s - r * Q) <= FLOAT_LSB_BOUND, (i + 1, s / Q, r)
+    check_float_bound(got, float_features(DEFAULT_PARAMS, f, b, player))
 
 
 # --- ball filter ----------------------------------------------------------------
