@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from engine_strategies import TableShape, accepted_table_bytes, table_shapes
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from engine_c.golden import fis as gf
 from engine_c.golden import tables as gt
+from engine_c.golden.policy import PARAM_RULE_PRUNE
 from engine_c.tables import build_tables
 
 I32 = st.integers(-(2**31), 2**31 - 1)
@@ -91,10 +93,9 @@ def c_fire(eng, t: Loaded, s: list[int], thr: int):  # noqa: ANN001, ANN201
     return r
 
 
-@settings(max_examples=60)
-@given(which=st.integers(0, 3), s=STATE | WILD_STATE, thr=st.sampled_from([0, 66, 655, 6554]))
-def test_fire_and_select_match_golden(eng, tables, which: int, s: list[int], thr: int) -> None:
-    t = tables[which]
+def check_fire_and_select(eng, t: Loaded, s: list[int], thr: int, q: list[int]) -> None:  # noqa: ANN001
+    """Memberships, strengths, normalisation, Eq 15 / 26, q-max, full inference and the
+    batch entry point: C == golden bit for bit on table t (q: 729 x 6 q values)."""
     r = c_fire(eng, t, s, thr)
     gr = gf.fis_fire(t.g, s, thr)
     assert list(r.mu) == gr.mu
@@ -106,13 +107,45 @@ def test_fire_and_select_match_golden(eng, tables, which: int, s: list[int], thr
     assert abar == gf.fis_defuzzify(gr, cons)
     assert Q16_ONE <= abar <= 6 * Q16_ONE
     assert eng.lib.fis_nearest_action(abar) == gf.fis_nearest_action(abar)
-    rng = np.random.default_rng(abs(sum(s)) % 2**32)
-    q = rng.integers(-(2**31), 2**31, 729 * 6).tolist()
     assert eng.lib.fis_q_value(r, eng.ffi.new("q16_t[]", q[:729])) == gf.fis_q_value(gr, q[:729])
     out = eng.ffi.new("q16_t *")
     act = eng.lib.fis_qmax_action(r, eng.ffi.new("q16_t[]", q), out)
     assert (act, out[0]) == gf.fis_qmax_action(gr, q)
     assert eng.lib.fis_infer_full(t.c, eng.ffi.new("q16_t[6]", s)) == gf.fis_infer_full(t.g, s)
+    ffi = eng.ffi
+    states = np.array([s, [Q16_ONE // 2] * 6], dtype=np.int32)
+    bars, bar = np.zeros((2, 729), dtype=np.int32), np.zeros(2, dtype=np.int32)
+    assert eng.lib.fis_batch(t.c, ffi.cast("q16_t *", ffi.from_buffer(states)), 2, thr,
+                             ffi.cast("q30_t *", ffi.from_buffer(bars)),
+                             ffi.cast("q16_t *", ffi.from_buffer(bar))) == 0  # fmt: skip
+    assert (bars.tolist(), bar.tolist()) == tuple(gf.fis_batch(t.g, states.tolist(), thr))
+
+
+@settings(max_examples=60)
+@given(which=st.integers(0, 3), s=STATE | WILD_STATE, thr=st.sampled_from([0, 66, 655, 6554]))
+def test_fire_and_select_match_golden(eng, tables, which: int, s: list[int], thr: int) -> None:
+    rng = np.random.default_rng(abs(sum(s)) % 2**32)
+    check_fire_and_select(eng, tables[which], s, thr,
+                          rng.integers(-(2**31), 2**31, 729 * 6).tolist())
+
+
+@settings(max_examples=200)
+@given(shape=table_shapes(teammates=st.just(0)), s=STATE | WILD_STATE,
+       thr=st.one_of(st.none(), st.sampled_from([0, 66, 655, 6554]), st.integers(0, Q16_ONE)))
+def test_fis_stage_c_equals_golden_over_accepted_tables(eng, shape: TableShape, s: list[int],
+                                                        thr: int | None) -> None:
+    """The FIS stage over any table the loader accepts: random and extreme memberships
+    (widths 1 LSB to int32, centres anywhere), any consequents, the table's own q values
+    (up to all of int32) or random ones, and the table's own prune threshold (None) or
+    another."""
+    t = Loaded(eng, accepted_table_bytes(shape))
+    if thr is None:
+        thr = t.g.params[PARAM_RULE_PRUNE]
+    if t.g.q_offset:
+        q = np.frombuffer(t.g.data, "<i4", 729 * 6, t.g.q_offset).tolist()
+    else:
+        q = np.random.default_rng(shape.seed).integers(-(2**31), 2**31, 729 * 6).tolist()
+    check_fire_and_select(eng, t, s, thr, q)
 
 
 def test_raw_strengths_and_memberships_match(eng, tables) -> None:

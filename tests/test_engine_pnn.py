@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from engine_strategies import TableShape, accepted_table_bytes, table_shapes
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
@@ -160,6 +161,35 @@ def team_c(eng, t: Loaded, s_all: list[int]) -> tuple[list[list[int]], list[list
         eng.lib.pnn_posteriors(t.c, joint, post)
         single.append(list(post))
     return [list(team[6 * a : 6 * a + 6]) for a in range(4)], single
+
+
+JOINT_VALUE = st.one_of(st.integers(-Q16_ONE, 2 * Q16_ONE), st.sampled_from([0, Q16_ONE]), I32)
+
+
+@settings(max_examples=200)
+@given(shape=table_shapes(teammates=st.just(0)),
+       s_all=st.lists(JOINT_VALUE, min_size=24, max_size=24))  # fmt: skip
+def test_pnn_stage_c_equals_golden_over_accepted_tables(eng, shape: TableShape,
+                                                        s_all: list[int]) -> None:
+    """The PNN stage (Eq 4-10) over any table the loader accepts: classes empty to full
+    (0-64 per class), samples outside [0, 1], counts up to 2^24, losses and sigma anywhere
+    in their ranges; states anywhere in int32. Densities, priors and posteriors of one
+    agent, the one-pass team posteriors of all four, and the prediction."""
+    t = Loaded(eng, accepted_table_bytes(shape))
+    team, single = team_c(eng, t, s_all)
+    assert team == single == gp.pnn_posteriors_team(t.g, s_all)
+    agent = sum(s_all) % 4
+    joint = gp.pnn_joint_state(s_all, agent)
+    f = eng.ffi.new("q30_t[6]")
+    any_c = eng.lib.pnn_class_densities(t.c, eng.ffi.new("q16_t[24]", joint), f)
+    assert (list(f), any_c) == gp.pnn_class_densities(t.g, joint)
+    h = eng.ffi.new("q16_t[6]")
+    eng.lib.pnn_priors(t.c, h)
+    assert list(h) == gp.pnn_priors(t.g)
+    assert gp.pnn_posteriors(t.g, joint) == team[agent]
+    for post in team:
+        assert all(0 <= v <= Q16_ONE for v in post)
+        assert eng.lib.pnn_predict(post) == gp.pnn_predict(post)
 
 
 @settings(max_examples=30)
