@@ -142,7 +142,9 @@ def test_engine_decides_as_the_float_policy(run_dir: Path) -> None:
     assert confusion.sum() == rep["decisions"] and np.trace(confusion) == rep["agree"]
     assert rep["agreement"] == rep["agree"] / rep["decisions"]
     assert set(rep["posterior_error"]) == {"p50", "p90", "p99", "max"}
-    assert 0.0 <= rep["posterior_error"]["p50"] <= rep["posterior_error"]["max"] <= 1.0
+    # every decision's fixed-point posteriors within a few Q16 LSB of the float PNN's
+    # (benchmarks/engine.md: max 4.8e-5 over make_run seeds 0-3; 3.9e-5 here)
+    assert rep["posterior_error"]["max"] <= 2e-4
 
 
 def test_compact_export_is_the_greedy_consequents(run_dir: Path) -> None:
