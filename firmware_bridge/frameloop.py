@@ -155,8 +155,9 @@ def engine_packet(engine: EngineLike, packet: VisionPacket, state: MatchState,
 
 class FrameTimes:
     """Recent frame times (arrival to bytes written) and arrival times, for the display;
-    frames over ``late_s`` (one 60 Hz frame) are counted, with their arrival times;
-    ``keep_history`` keeps every frame time (the soak run's percentiles)."""
+    frames over ``late_s`` (one 60 Hz frame) are counted, with their arrival times and
+    durations (``late_frames``); ``keep_history`` keeps every frame time (the soak run's
+    percentiles)."""
 
     def __init__(self, window: int = STATS_WINDOW, late_s: float = FRAME_BUDGET_S,
                  keep_history: bool = False) -> None:
@@ -165,7 +166,7 @@ class FrameTimes:
         self.count = 0
         self.late_s = late_s
         self.late = 0
-        self.late_arrivals: deque[float] = deque(maxlen=100_000)
+        self.late_frames: deque[tuple[float, float]] = deque(maxlen=100_000)
         self.history: list[float] | None = [] if keep_history else None
 
     def add(self, arrived: float, duration: float) -> None:
@@ -174,7 +175,7 @@ class FrameTimes:
         self.count += 1
         if duration > self.late_s:
             self.late += 1
-            self.late_arrivals.append(arrived)
+            self.late_frames.append((arrived, duration))
         if self.history is not None:
             self.history.append(duration)
 

@@ -20,11 +20,15 @@ the console drawing on its own thread. The faults, each in its own window (``sch
 Reported: frames published and answered, frames late (answered more than 16.7 ms after
 the datagram was taken), and how many of those fall outside every fault window (aim:
 0), frames dropped, packets dropped, stop packets by reason, and whether the match log
-replays identically. Wall-clock figures: a benchmark, never a test assertion.
+replays identically. Each late frame comes with where its time went (``_TickProbe``): the
+frame thread's CPU time, its run-queue wait (runnable, but the machine gave it no CPU)
+and the garbage collector's pauses inside it. Wall-clock figures: a benchmark, never a
+test assertion.
 """
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import io
 import multiprocessing
@@ -193,6 +197,79 @@ class _StuckOut(io.StringIO):
         return super().write(text[-200:])  # keep the buffer small over a long run
 
 
+SCHEDSTAT = "/proc/thread-self/schedstat"  # Linux: cpu ns, run-queue wait ns, slices
+
+
+def _schedstat() -> tuple[int, int] | None:
+    try:
+        with open(SCHEDSTAT, encoding="ascii") as f:
+            cpu, wait, _ = f.read().split()
+        return int(cpu), int(wait)
+    except (OSError, ValueError):
+        return None
+
+
+class _TickProbe:
+    """Where a late frame's time went (the soak's diagnosis; ``mirosot play`` runs
+    without it). Marked when the frame thread has taken the datagram (the frame's
+    ``arrived``); after the tick a late frame gets the frame thread's CPU time and
+    run-queue wait since the mark (``/proc/thread-self/schedstat``: time runnable but
+    not running is the machine's, not the program's) and the garbage collector's pauses
+    that overlap it. What is left is the thread waiting on something of ours (the GIL
+    held by another thread, a lock)."""
+
+    def __init__(self, started: float) -> None:
+        self.started = started
+        self.mark_stat: tuple[int, int] | None = None
+        self.gc_pauses: list[tuple[float, float, int]] = []  # start, end, generation
+        self.gc_counts = [0, 0, 0]
+        self._gc_start = 0.0
+        self.late: list[tuple[float, dict[str, Any]]] = []  # arrived, where its time went
+
+    def mark(self) -> None:
+        self.mark_stat = _schedstat()
+
+    def _on_gc(self, phase: str, info: dict[str, int]) -> None:
+        if phase == "start":
+            self._gc_start = time.monotonic()
+            return
+        gen = int(info.get("generation", 0))
+        self.gc_counts[gen] += 1
+        end = time.monotonic()
+        if end - self._gc_start > 1e-3:  # the long ones only
+            self.gc_pauses.append((self._gc_start, end, gen))
+
+    def start(self) -> None:
+        gc.callbacks.append(self._on_gc)
+
+    def stop(self) -> None:
+        if self._on_gc in gc.callbacks:
+            gc.callbacks.remove(self._on_gc)
+
+    def frame_late(self, arrived: float, duration: float) -> None:
+        now = _schedstat()
+        cpu = wait = None
+        if now is not None and self.mark_stat is not None:
+            cpu = round((now[0] - self.mark_stat[0]) / 1e6, 3)
+            wait = round((now[1] - self.mark_stat[1]) / 1e6, 3)
+        end = arrived + duration
+        gc_ms = sum(max(0.0, min(b, end) - max(a, arrived)) for a, b, _ in self.gc_pauses)
+        self.late.append((arrived, {"at_s": round(arrived - self.started, 3),
+                                    "ms": round(duration * 1e3, 3), "cpu_ms": cpu,
+                                    "runq_wait_ms": wait, "gc_ms": round(gc_ms * 1e3, 3)}))
+
+    def late_report(self, windows: _Windows, slack_s: float, most: int = 50) -> list[dict]:
+        """The first ``most`` late frames, each marked in a fault window or not (the
+        windows complete: the simulator's come back at the end)."""
+        return [dict(rec, in_fault_window=windows.contains(arrived, slack_s))
+                for arrived, rec in self.late[:most]]
+
+    def gc_report(self) -> dict[str, Any]:
+        longest = max((b - a for a, b, _ in self.gc_pauses), default=0.0)
+        return {"collections": list(self.gc_counts), "pauses_over_1ms": len(self.gc_pauses),
+                "longest_pause_ms": round(longest * 1e3, 3)}
+
+
 def _percentiles_ms(values: list[float]) -> dict[str, float]:
     if not values:
         return {"p50": float("nan"), "p99": float("nan"), "max": float("nan")}
@@ -222,6 +299,9 @@ def run_soak(seconds: float = 600.0, seed: int = 0, log_dir: str | None = None,
 
     if not (np.isfinite(seconds) and seconds >= 10):
         raise ValueError(f"a soak needs at least 10 s, got {seconds}")
+    from sim.bench import cpu_model
+
+    load_at_start = list(os.getloadavg())
     faults = {f.kind: f for f in schedule(seconds)}
     windows = _Windows()
     tables = default_tables()
@@ -270,14 +350,30 @@ def run_soak(seconds: float = 600.0, seed: int = 0, log_dir: str | None = None,
     started = time.monotonic()
     answered: set[int] = set()
     child_report: dict[str, Any] = {}
+    probe = _TickProbe(started)
+    take_latest = vision.latest
+
+    def latest() -> Any:
+        packet = take_latest()
+        probe.mark()  # the frame's `arrived` is stamped right after this returns
+        return packet
+
+    vision.latest = latest  # type: ignore[method-assign]
+    slack = 0.1  # a frame that arrived just before a window opened or after it closed
     try:
+        gc.collect()  # the setup's garbage collected before the match, not during it
+        probe.start()
         while True:
             if result_rx.poll(0):
                 child_report = result_rx.recv()
                 break
             if not child.is_alive():
                 break
+            late_before = loop.times.late
             result = loop.tick(loop.next_wait())
+            if loop.times.late != late_before:
+                arrived, duration = loop.times.late_frames[-1]
+                probe.frame_late(arrived, duration)
             if result.vision_frame is not None:
                 answered.add(result.vision_frame)
             console.show(loop.status)
@@ -292,6 +388,7 @@ def run_soak(seconds: float = 600.0, seed: int = 0, log_dir: str | None = None,
                     event.clear()
                     windows.end(kind)
     finally:
+        probe.stop()
         for kind, event in harness.items():
             if event.is_set():
                 event.clear()
@@ -309,8 +406,7 @@ def run_soak(seconds: float = 600.0, seed: int = 0, log_dir: str | None = None,
     windows.spans.update(child_report.get("spans", {}))
     report = verify(log_path, tables)
     times = loop.times
-    slack = 0.1  # a frame that arrived just before a window opened or after it closed
-    late_outside = sum(not windows.contains(t, slack) for t in times.late_arrivals)
+    late_outside = sum(not windows.contains(t, slack) for t, _ in times.late_frames)
     vstats, lstats = vision.stats, transport.stats
     out = {
         "seconds": seconds,
@@ -323,6 +419,8 @@ def run_soak(seconds: float = 600.0, seed: int = 0, log_dir: str | None = None,
         "frames_late": times.late,
         "frames_late_outside_faults": late_outside,
         "late_threshold_ms": round(times.late_s * 1e3, 2),
+        "late_frames": probe.late_report(windows, slack),
+        "gc": probe.gc_report(),
         "frame_time_ms": _percentiles_ms(times.history or []),
         "packets": loop.counters.packets,
         "packets_dropped": lstats.dropped,
@@ -348,7 +446,9 @@ def run_soak(seconds: float = 600.0, seed: int = 0, log_dir: str | None = None,
                     [round(v - started, 3) for v in windows.spans[k]]}
                    for k in FAULTS],
         "machine": {"python": platform.python_version(), "platform": platform.platform(),
-                    "cpus": os.cpu_count(), "load_average": list(os.getloadavg())},
+                    "cpu_model": cpu_model(), "cpus": os.cpu_count(),
+                    "load_average_at_start": load_at_start,
+                    "load_average": list(os.getloadavg())},
     }
     if own_dir is not None:
         own_dir.cleanup()

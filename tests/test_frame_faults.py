@@ -278,3 +278,37 @@ def test_soak_schedule_and_refusal(capsys: Any) -> None:
         assert all(b1 <= a2 for (_, b1), (a2, _) in zip(ends, ends[1:], strict=False))
     assert main(["bench", "bridge", "--soak", "5", "--json"]) == 2
     assert "at least 10 s" in capsys.readouterr().err
+
+
+def test_soak_probe_says_where_a_late_frame_went() -> None:
+    """The soak's diagnosis of a late frame: the collector's pauses inside it (those
+    outside it not counted), whether it fell in a fault window, and the frame thread's
+    own CPU time since the mark."""
+    import gc
+    import time
+
+    from firmware_bridge.soak import _schedstat, _TickProbe, _Windows
+
+    probe = _TickProbe(started=100.0)
+    probe.start()
+    try:
+        gc.collect()
+    finally:
+        probe.stop()
+    assert probe.gc_counts[2] >= 1 and probe._on_gc not in gc.callbacks  # noqa: SLF001
+    probe.gc_pauses = [(100.010, 100.015, 2), (100.018, 100.030, 0), (100.5, 100.6, 1)]
+    probe.mark()
+    spin = time.thread_time()
+    while time.thread_time() - spin < 0.02:  # 20 ms of this thread's CPU, whatever the load
+        pass
+    probe.frame_late(100.005, 0.015)  # 100.005 .. 100.020
+    windows = _Windows()
+    windows.spans["disk_stall"] = [100.2, 100.4]
+    probe.frame_late(100.35, 0.02)
+    late = probe.late_report(windows, slack_s=0.1)
+    assert (late[0]["at_s"], late[0]["ms"], late[0]["gc_ms"]) == (0.005, 15.0, 7.0)
+    assert [r["in_fault_window"] for r in late] == [False, True]
+    if _schedstat() is not None:  # Linux
+        assert late[0]["cpu_ms"] >= 19.0
+    assert probe.gc_report()["pauses_over_1ms"] == 3
+    assert probe.gc_report()["longest_pause_ms"] == 100.0
