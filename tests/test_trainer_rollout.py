@@ -31,9 +31,10 @@ def test_tiny_run_is_deterministic_and_learns(tmp_path: Path) -> None:
     rows = json.loads((tmp_path / "a" / "metrics.json").read_text())
     assert [r["trial"] for r in rows] == [1, 2]
     assert rows[0]["decisions"] > 0 and 0.0 <= rows[0]["possession"] <= 1.0
-    # per-term rewards per decision: Eq 29 is +-3 per decision interval, Eq 31 never < 0
+    # per-term rewards per decision: Eq 29 is +-3 per decision interval; Eq 31 pays only
+    # +2, and this run pays it (0.025 per decision): positive, where 0 would mean unpaid
     assert 0.0 < abs(rows[0]["reward_eq29_possession_ratio"]) <= 3.0
-    assert rows[0]["reward_eq31_right_action"] >= 0.0
+    assert rows[0]["reward_eq31_right_action"] > 0.0
     assert all(np.isfinite(rows[0][f"reward_{n}"]) for n in TERM_NAMES)
     with open(tmp_path / "a" / "metrics.csv", newline="") as fh:
         assert len(list(csv.DictReader(fh))) == 2
