@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import signal
 import socket
 import subprocess
@@ -109,12 +108,11 @@ def test_exit_stops_on_an_up_link_and_on_a_dead_one() -> None:
 def test_stop_signals_turn_sigint_into_a_flag() -> None:
     before = signal.getsignal(signal.SIGINT)  # SIG_IGN when started in the background
     with StopSignals() as signals:
-        os.kill(os.getpid(), signal.SIGINT)
-        time.sleep(0.01)
+        # raise_signal runs the Python handler before it returns (no sleep-then-assume)
+        signal.raise_signal(signal.SIGINT)
         assert signals.requested and signals.signal_name == "SIGINT"
         with pytest.raises(KeyboardInterrupt):
-            os.kill(os.getpid(), signal.SIGINT)  # the second one insists
-            time.sleep(0.01)
+            signal.raise_signal(signal.SIGINT)  # the second one insists
     assert signal.getsignal(signal.SIGINT) is before  # the previous handler is back
 
 
