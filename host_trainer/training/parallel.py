@@ -469,10 +469,7 @@ class ParallelTrainer(Trainer):
 
     def step_trial(self) -> TrialStats:
         cfg = self.cfg
-        t = self.trial
-        tier = self.curriculum.opponent(t)
-        self.last_tier = tier
-        lr, temp = cfg.learning_rate(t), cfg.temperature(t)
+        t, tier, lr, temp = self.trial_plan()
         total: dict[str, Any] = {}
         for part in self.pool.run_trial(t, tier, lr, temp, self.opponent_tables(tier)):
             _sum_stats(total, TrialStats(**part))

@@ -192,12 +192,15 @@ class Trainer:
 
     # --- loop -----------------------------------------------------------------------
 
+    def trial_plan(self) -> tuple[int, str, float, float]:
+        """The next trial's number, opponent tier (kept as `last_tier`), rate and temperature."""
+        t = self.trial
+        self.last_tier = self.curriculum.opponent(t)
+        return t, self.last_tier, self.cfg.learning_rate(t), self.cfg.temperature(t)
+
     def step_trial(self) -> TrialStats:
         cfg = self.cfg
-        t = self.trial
-        tier = self.curriculum.opponent(t)
-        self.last_tier = tier
-        lr, temp = cfg.learning_rate(t), cfg.temperature(t)
+        t, tier, lr, temp = self.trial_plan()
         stats = run_trial(self.learner, self.engine, tier, trial_seeds(cfg.seed, t), lr, temp,
                           self.rng, self.opponent_tables(tier))
         self.trial += 1
