@@ -323,7 +323,13 @@ def enforce_placement(
 ) -> np.ndarray:
     """Move every robot of the given matches that stands illegally to its default pose,
     in place; a robot in the way of a moved one is moved too. Returns the (B, 2, 5) mask
-    of robots moved. Only the rows of `matches` are looked at (the rest are untouched)."""
+    of robots moved. Only the rows of `matches` are looked at (the rest are untouched).
+
+    A move can make a robot that stood legally illegal (a penalty's kicker is the robot
+    nearest the ball: one moved to the kicker's spot turns the old nearest, legal behind
+    the ball, into a robot that must be in the other half), so the check repeats on the
+    new poses; a match still illegal after ENFORCE_PASSES goes wholly to its default
+    placement, which is legal by construction (test_every_default_placement_is_legal)."""
     rows = np.flatnonzero(matches)
     moved = np.zeros(poses.shape[:3], dtype=bool)
     if rows.size == 0:
@@ -332,11 +338,31 @@ def enforce_placement(
     k = rows.size
     situation, situation_team, half = situation[rows], situation_team[rows], half[rows]
     default, _ = default_placements(situation, situation_team, half, mark_y_sign[rows], geom)
-    legal = robot_legality(sub, ball[rows], situation, situation_team, half, geom)
-    legal &= robots_clear_of_walls(sub.reshape(k, 10, 3), geom).reshape(k, 2, 5)
-    moved[rows] = _move_to_default(sub, default, ~legal)
+    sub_moved = np.zeros((k, 2, 5), dtype=bool)
+    for _ in range(ENFORCE_PASSES):
+        illegal = ~_legal_poses(sub, ball[rows], situation, situation_team, half, geom)
+        if not illegal.any():
+            break
+        sub_moved |= _move_to_default(sub, default, illegal)
+    else:
+        still = ~placement_is_legal(sub, ball[rows], situation, situation_team, half, geom)
+        sub[still] = default[still]
+        sub_moved[still] = True
+    moved[rows] = sub_moved
     poses[rows] = sub
     return moved
+
+
+ENFORCE_PASSES = 4
+"""Rounds of 'move the illegal robots to their defaults' before a match is reset whole."""
+
+
+def _legal_poses(poses: np.ndarray, ball: np.ndarray, situation: np.ndarray,
+                 situation_team: np.ndarray, half: np.ndarray, geom: Geometry) -> np.ndarray:
+    """(k, 2, 5) the situation's placement rule and the walls, per robot."""
+    k = poses.shape[0]
+    legal = robot_legality(poses, ball, situation, situation_team, half, geom)
+    return legal & robots_clear_of_walls(poses.reshape(k, 10, 3), geom).reshape(k, 2, 5)
 
 
 def move_off_ball(poses: np.ndarray, ball: np.ndarray, default: np.ndarray,

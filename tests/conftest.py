@@ -15,10 +15,13 @@ import secrets
 import pytest
 from hypothesis import HealthCheck, core, settings
 
+# derandomize=False everywhere: under CI=true Hypothesis's own defaults derandomise
+# (the same examples on every run), and the forced seed below would have no effect.
 settings.register_profile(
     "ci",
     max_examples=200,
     deadline=None,
+    derandomize=False,
     suppress_health_check=[HealthCheck.too_slow],
     print_blob=True,
 )
@@ -26,9 +29,10 @@ settings.register_profile(
     "thorough",
     max_examples=5000,
     deadline=None,
+    derandomize=False,
     suppress_health_check=[HealthCheck.too_slow],
 )
-settings.register_profile("dev", max_examples=30, deadline=None)
+settings.register_profile("dev", max_examples=30, deadline=None, derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 

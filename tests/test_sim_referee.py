@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from engine_c import field
@@ -73,11 +73,8 @@ def test_illegal_placements_are_detected() -> None:
     assert not placement_is_legal(bad[None], ball[None], one(4), one(0), one(0))[0]
 
 
-# derandomize: fresh seeds found a counterexample in session 12 (Situation.PENALTY,
-# team 0, seed 5500292: play resumed with a robot off its legal placement), a referee
-# defect left open in that session's note; until it is fixed this test keeps the fixed
-# examples it had under CI (where Hypothesis derandomises anyway).
-@settings(max_examples=25, derandomize=True)
+@settings(max_examples=25)
+@example(situation=Situation.PENALTY, team=0, seed=5500292)  # a move made a legal robot illegal
 @given(
     situation=st.sampled_from(SITUATIONS),
     team=st.integers(0, 1),
