@@ -228,6 +228,59 @@ def test_eq18_batch_mean_not_sum() -> None:
     assert q[0, 8, 0, 0] == pytest.approx(0.75 * -1.0)
 
 
+def test_eq18_sequential_batch_step_hand_case() -> None:
+    """batch_step 'sequential', the same two matches as above at lr 0.5: rule 7's entry
+    moves by the trace-weighted mean TD error times 1 - (1 - lr e_0)(1 - lr e_1); rule 8,
+    eligible in match 1 only, moves by exactly Eq 18 (lr err e), as with a batch of one."""
+    lr = 0.5
+    tr = fql.Traces(2, 6, 0.9, 0.5, 0.01, "replacing", batch_step="sequential")
+    bar = np.zeros((2, 4, 729))
+    bar[:, :, 0] = 1.0
+    bar[:, 0, 0] = 0.0
+    bar[0, 0, 7], bar[1, 0, 7] = 0.5, 0.25
+    bar[1, 0, 8] = 0.75
+    fired = fql.Fired.from_dense(bar)
+    tr.push(fired, np.zeros(fired.row.size, dtype=np.int64), np.ones((2, 4), dtype=bool))
+    q = np.zeros((4, 729, 6, 1))
+    err = np.zeros((2, 4))
+    err[0, 0], err[1, 0] = 4.0, -2.0  # TD errors; delta = lr * err
+    tr.apply(q, lr * err, lr)
+    mean_err = (0.5 * 4.0 + 0.25 * -2.0) / (0.5 + 0.25)
+    assert q[0, 7, 0, 0] == pytest.approx((1 - (1 - lr * 0.5) * (1 - lr * 0.25)) * mean_err)
+    assert q[0, 8, 0, 0] == pytest.approx(lr * -2.0 * 0.75)
+    # agents 1-3 fired rule 0 at full strength in both matches with TD error 0: no move
+    assert np.count_nonzero(q) == 2
+
+
+def test_eq18_sequential_step_saturates_at_the_mean_target() -> None:
+    """Many matches with the same TD error on one entry: the step tends to that error
+    (1 - (1 - lr e)^n), never past it, where the mean step stays at lr e err."""
+    n, lr, e, err = 400, 0.2, 0.5, 3.0
+    steps = {}
+    for how in fql.BATCH_STEPS:
+        tr = fql.Traces(n, 6, 0.9, 0.0, 0.01, "replacing", batch_step=how)
+        fired = _one_rule(11, e, batch=n)
+        tr.push(fired, np.zeros(fired.row.size, dtype=np.int64), np.ones((n, 4), dtype=bool))
+        q = np.zeros((4, 729, 6, 1))
+        delta = np.zeros((n, 4))
+        delta[:, 0] = lr * err
+        tr.apply(q, delta, lr)
+        steps[how] = q[0, 11, 0, 0]
+    assert steps["mean"] == pytest.approx(lr * e * err)
+    assert steps["sequential"] == pytest.approx((1 - (1 - lr * e) ** n) * err)
+    assert lr * e * err < steps["sequential"] <= err
+
+
+def test_eq18_sequential_step_needs_the_rate() -> None:
+    tr = fql.Traces(1, 6, 0.9, 0.0, 0.01, "replacing", batch_step="sequential")
+    fired = _one_rule(3, 0.5)
+    tr.push(fired, np.zeros(fired.row.size, dtype=np.int64), np.ones((1, 4), dtype=bool))
+    with pytest.raises(ValueError, match="needs lr"):
+        tr.apply(np.zeros((4, 729, 6, 1)), np.ones((1, 4)))
+    with pytest.raises(ValueError, match="batch step"):
+        fql.Traces(1, 6, 0.9, 0.0, 0.01, "replacing", batch_step="sum")
+
+
 def test_fuzzyq_joint_index_layout_matches_engine() -> None:
     f = fql.FuzzyQ(n_joint_teammates=2, memberships=MF)
     acts = np.array([[1, 2, 3, 4]])

@@ -40,6 +40,11 @@ class TrainConfig:
     """Eligibility-trace decay lambda (Eq 19)."""
     trace_kind: str = "replacing"
     """'replacing' (a rule's trace restarts at its latest firing) or 'accumulating' (Eq 19)."""
+    batch_step: str = "mean"
+    """How one tick's Eq 18 updates of the B matches combine: 'mean' (the mean over the
+    matches whose trace takes part: a tick moves an entry once, as one match would) or
+    'sequential' (the step those matches' updates would make one after another: it grows
+    with the evidence and stops at their mean target; fql.Traces.apply)."""
     trace_cutoff: float = 0.01
     """Traces older than (gamma*lambda)^H < cutoff are dropped (exact up to this factor)."""
     lr_start: float = 0.1
@@ -231,7 +236,8 @@ class TrainConfig:
                 raise ValueError(f"{name} must be {'>=' if closed_low else '>'} {low}, got {v}")
             if high is not None and v > high:
                 raise ValueError(f"{name} must be <= {high}, got {v}")
-        choices = {"trace_kind": ("replacing", "accumulating"), "selection": ("eq26", "qmax"),
+        choices = {"trace_kind": ("replacing", "accumulating"),
+                   "batch_step": ("mean", "sequential"), "selection": ("eq26", "qmax"),
                    "next_value": ("expected", "max"),
                    "joint_action_source": ("predicted", "actual"),
                    "teammate_prediction": ("pnn", "uniform"),

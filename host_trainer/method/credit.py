@@ -46,10 +46,10 @@ class Credit:
     """Open transitions and their traces; `reward`, `close` and `open` once per tick."""
 
     def __init__(self, fq: FuzzyQ, batch: int, gamma: float, lam: float, cutoff: float,
-                 kind: str) -> None:
+                 kind: str, batch_step: str = "mean") -> None:
         self.fq = fq
         self.gamma = float(gamma)
-        self.traces = Traces(batch, fq.n_joint, gamma, lam, cutoff, kind)
+        self.traces = Traces(batch, fq.n_joint, gamma, lam, cutoff, kind, batch_step)
         self.pending = np.zeros((batch, 4), dtype=bool)
         self.r_acc = np.zeros((batch, 4))
         self.q_prev = np.zeros((batch, 4))  # Q(s_t, a_t) of the open decision (Eq 16)
@@ -72,7 +72,7 @@ class Credit:
         v_next = np.where(goal[:, None], 0.0, value)  # a goal ends the episode
         delta = np.where(closing, td_delta(self.r_acc, self.gamma, v_next, self.q_prev, lr),
                          0.0)
-        self.traces.apply(self.fq.q, delta)
+        self.traces.apply(self.fq.q, delta, lr)
         self.traces.end(np.asarray(goal) | ~np.asarray(playing))
         out = Closed(mask=closing, reward=np.where(closing, self.r_acc, 0.0),
                      action=self.a_prev.copy(), x=self.x_prev.copy(), tick=self.t_prev.copy())

@@ -237,10 +237,13 @@ class Traces:
     """
 
     def __init__(self, batch: int, n_joint: int, gamma: float, lam: float, cutoff: float,
-                 kind: str) -> None:
+                 kind: str, batch_step: str = "mean") -> None:
         if kind not in ("replacing", "accumulating"):
             raise ValueError(f"trace kind must be 'replacing' or 'accumulating', got {kind!r}")
+        if batch_step not in BATCH_STEPS:
+            raise ValueError(f"batch step must be one of {BATCH_STEPS}, got {batch_step!r}")
         self.kind = kind
+        self.batch_step = batch_step
         self.decay = gamma * lam
         self.horizon = trace_horizon(gamma, lam, cutoff)
         self.n_joint = n_joint
@@ -285,13 +288,20 @@ class Traces:
         if np.any(matches):
             self._keep(~np.asarray(matches)[self.row // N_AGENTS])
 
-    def apply(self, q: np.ndarray, delta: np.ndarray) -> None:
-        """Eq 18: q[i, j, l] += Delta Q_b,i * e_b,i(j, l), averaged over the matches b whose
-        trace of (i, j, l) takes part (delta (B, 4), q (4, 729, 6, K) in place).
+    def apply(self, q: np.ndarray, delta: np.ndarray, lr: float | None = None) -> None:
+        """Eq 18: q[i, j, l] += Delta Q_b,i * e_b,i(j, l) over the matches b whose trace of
+        (i, j, l) takes part (delta (B, 4) = lr * TD error, q (4, 729, 6, K) in place),
+        combined over the batch by `batch_step` (docs/training.md "One step per batch"):
 
-        The mean, not the sum, over the batch: each match's update is the paper's, and
-        an entry eligible in n matches moves by the mean of their n updates, so the step
-        does not grow with the batch size (one match: exactly Eq 18)."""
+        - 'mean': the mean of the n matches' Eq 18 updates, so the step does not grow with
+          the batch size - and a tick of B matches moves an entry once, as one match would;
+        - 'sequential': the step that n matches' Eq 18 updates taken one after another
+          would make toward their common target: the trace-weighted mean TD error
+          e_bar = sum_b e_b err_b / sum_b e_b times 1 - prod_b (1 - lr e_b) (each factor
+          clipped at 0), so the step grows with the evidence and never passes the mean
+          target. `lr` is then required.
+
+        One match: both are exactly Eq 18."""
         if self.row.size == 0 or not np.any(delta):
             return
         d = np.asarray(delta, dtype=np.float64).reshape(-1)[self.row]
@@ -300,14 +310,28 @@ class Traces:
             return
         row = self.row[sel]
         age = (self.steps[row] - 1 - self.tick[sel]).astype(np.float64)
-        contrib = self.w[sel] * self.decay ** age * d[sel]
+        elig = self.w[sel] * self.decay ** age
+        contrib = elig * d[sel]
         rows = self.batch * N_AGENTS
-        # one sum per (q entry, row), then the mean over the rows (= matches) per q entry
+        # one sum per (q entry, row), then the combination over the rows (= matches)
         key, inv = np.unique(self.flat[sel] * rows + row, return_inverse=True)
         per_key = np.bincount(inv, weights=contrib, minlength=key.size)
         flat, first, count = np.unique(key // rows, return_index=True, return_counts=True)
         out = q.reshape(-1)
-        out[flat] += np.add.reduceat(per_key, first) / count
+        if self.batch_step == "mean":
+            out[flat] += np.add.reduceat(per_key, first) / count
+            return
+        if lr is None or not lr > 0:
+            raise ValueError(f"the sequential batch step needs lr > 0, got {lr!r}")
+        e_key = np.bincount(inv, weights=elig, minlength=key.size)  # e_b per (entry, row)
+        e_sum = np.add.reduceat(e_key, first)
+        mean_err = np.add.reduceat(per_key, first) / (lr * e_sum)  # e_bar (delta = lr * err)
+        keep = np.log1p(-np.minimum(lr * e_key, 1.0 - 1e-12))  # log (1 - lr e_b)
+        out[flat] += -np.expm1(np.add.reduceat(keep, first)) * mean_err
+
+
+BATCH_STEPS = ("mean", "sequential")
+"""How Eq 18's updates of the B matches of one tick combine (Traces.apply)."""
 
 
 @dataclass

@@ -230,7 +230,8 @@ def run_trial(learner: Learner, engine: object, opponent: str, seeds: list[int],
     balls = BallFilters(engine, b)  # type: ignore[arg-type]
     tracker = IntervalTracker(b)
     episodes = EpisodeState(b)
-    credit = Credit(fq, b, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff, cfg.trace_kind)
+    credit = Credit(fq, b, cfg.gamma, cfg.trace_lambda, cfg.trace_cutoff, cfg.trace_kind,
+                    cfg.batch_step)
     returns = (ReturnTraces(b, cfg.action_stats_gamma)
                if learner.action_stats is not None and not learner.warming else None)
     stats = TrialStats(matches=b)
