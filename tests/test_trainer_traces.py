@@ -119,3 +119,18 @@ def test_fired_rule_decision_equals_dense(seed: int, m: int, selection: str,
     q_sel = flat[np.arange(4)[None, :, None], np.arange(729)[None, None, :],
                  np.maximum(dense_idx, 0)]
     assert np.allclose(fq.q_value(d, idx), fql.q_value(alpha, q_sel), rtol=1e-12, atol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), m=st.integers(0, 3), batch=st.integers(1, 6))
+def test_fired_marginals_equal_the_dense_eq12_13(seed: int, m: int, batch: int) -> None:
+    """Both paths of FuzzyQ.fired_marginals (the chunked gather, and rule by rule from
+    GROUPED_MIN_K teammate joint actions) give each fired entry its dense Eq 12-13 row."""
+    rng = np.random.default_rng(seed)
+    fq = fql.FuzzyQ(n_joint_teammates=m)
+    fq.q[:] = rng.normal(0.0, 2.0, size=fq.q.shape)
+    s = rng.uniform(0.0, 1.0, size=(batch, 4, 6))
+    post = rng.dirichlet(np.ones(6), size=(batch, 4))
+    fired = fql.Fired.from_dense(fq.strengths(s))
+    dense = fq.marginals(post).reshape(batch * 4, 729, 6)[fired.row, fired.rule]
+    assert np.allclose(fq.fired_marginals(fired, post), dense, rtol=1e-12, atol=1e-12)

@@ -38,6 +38,11 @@ MARGINAL_CHUNK = 512
 """Fired entries per step of `FuzzyQ.fired_marginals` (measured at m = 3: 512 x 6 x 216
 gathered q values stay in cache, the whole batch at once was 4x slower; entries sorted
 by rule a further 1.4x)."""
+GROUPED_MIN_K = 216
+"""From this many teammate joint actions (m = 3) `fired_marginals` contracts rule by rule
+instead of gathering: at B = 125 x 4 agents, 75 fired rules a state, 56 against 112 ms a
+call at m = 3, but 53 against 27 ms at m = 2 and 28 against 12 ms at m = 1, where the
+per-rule loop costs more than the gather (session 13, 2-vCPU AMD EPYC)."""
 
 
 def default_memberships() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
@@ -414,6 +419,17 @@ class FuzzyQ:
             sel = np.flatnonzero(agent == i)
             sel = sel[np.argsort(fired.rule[sel], kind="stable")]  # a rule's q rows stay hot
             w = teammate_weights(self.teammate_posteriors(post, i))  # (B, K)
+            if self.k >= GROUPED_MIN_K:
+                # per fired rule: its (6, K) block read once, times the (n_r, K) teammate
+                # weights of the decisions that fired it (no (n, 6, K) gather)
+                rules = fired.rule[sel]
+                wm = w[match[sel]]
+                cut = np.flatnonzero(np.diff(rules)) + 1
+                q_i = self.q[i]
+                for a, b in zip(np.concatenate(([0], cut)).tolist(),
+                                np.concatenate((cut, [sel.size])).tolist(), strict=True):
+                    out[sel[a:b]] = wm[a:b] @ q_i[rules[a]].T
+                continue
             # in chunks: the gathered (chunk, 6, K) rules stay in cache (4x faster at m = 3)
             for c in range(0, sel.size, MARGINAL_CHUNK):
                 part = sel[c:c + MARGINAL_CHUNK]
