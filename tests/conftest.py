@@ -11,9 +11,13 @@ command: ``pytest --hypothesis-seed=N tests/test_that_failed.py``.
 
 import os
 import secrets
+from typing import TYPE_CHECKING
 
 import pytest
 from hypothesis import HealthCheck, core, settings
+
+if TYPE_CHECKING:
+    from trainer_helpers import TrainedRuns
 
 # derandomize=False everywhere: under CI=true Hypothesis's own defaults derandomise
 # (the same examples on every run), and the forced seed below would have no effect.
@@ -55,6 +59,15 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 SEED_KEY = pytest.StashKey[int]()
+
+
+@pytest.fixture(scope="module")
+def trained_runs(tmp_path_factory: pytest.TempPathFactory) -> "TrainedRuns":
+    """Runs trained once per test module and served by config to every test of the module
+    that asks for the same one (tests/trainer_helpers.py, TrainedRuns)."""
+    from trainer_helpers import TrainedRuns
+
+    return TrainedRuns(tmp_path_factory.mktemp("runs"))
 
 
 def pytest_report_header(config: pytest.Config) -> str:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from trainer_helpers import TrainedRuns
 
 from host_trainer.method.config import TrainConfig
 from host_trainer.training.checkpoint import (
@@ -61,10 +62,10 @@ def _final(out: Path) -> dict[str, np.ndarray]:
 
 
 @pytest.mark.slow
-def test_resume_in_fresh_process_is_bit_identical(tmp_path: Path) -> None:
+def test_resume_in_fresh_process_is_bit_identical(trained_runs: TrainedRuns,
+                                                  tmp_path: Path) -> None:
     cfg = TrainConfig(**TINY)
-    straight = tmp_path / "straight"
-    run_training(cfg, straight, progress=False)
+    straight = trained_runs.get(cfg)  # the uninterrupted run, shared with the kill test
     split = tmp_path / "split"
     run_training(cfg, split, progress=False, stop_after=2)
     with pytest.raises(ValueError, match="already holds a checkpoint"):
@@ -82,13 +83,12 @@ def test_resume_in_fresh_process_is_bit_identical(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_kill_during_run_then_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_kill_during_run_then_resume(trained_runs: TrainedRuns, tmp_path: Path,
+                                     capsys: pytest.CaptureFixture[str]) -> None:
     """`mirosot train` as a subprocess, SIGKILLed right after its first checkpoint, then
     `mirosot train --resume` (through the CLI, in-process): the same final state as an
     uninterrupted run with the same config."""
-    cfg = TrainConfig(**TINY)
-    straight = tmp_path / "straight"
-    run_training(cfg, straight, progress=False)
+    straight = trained_runs.get(TrainConfig(**TINY))
     killed = tmp_path / "killed"
     toml = tmp_path / "tiny.toml"
     toml.write_text("".join(f"{k} = {v!r}\n" for k, v in TINY.items()))

@@ -14,7 +14,12 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from trainer_helpers import assert_parallel_refused, assert_resume_bit_identical
+from trainer_helpers import (
+    TrainedRuns,
+    assert_parallel_refused,
+    assert_same_checkpoint,
+    train_in_pieces,
+)
 
 from host_trainer.method.config import TrainConfig
 from host_trainer.training.action_stats import (
@@ -29,7 +34,6 @@ from host_trainer.training.action_stats import (
     screen,
 )
 from host_trainer.training.checkpoint import load_checkpoint
-from host_trainer.training.run import run_training
 from host_trainer.training.train import CHECKPOINT
 
 TINY = dict(seed=5, matches=2, trials=4, trial_seconds=6.0, decision_frames=3,
@@ -249,16 +253,25 @@ def test_gate_refusals() -> None:
     assert ActionStats.from_arrays({}) is None
 
 
+# --- short runs: TINY trained once (trained_runs), shared by the tests below -------------
+
+@pytest.fixture(scope="module")
+def pieces(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[dict[str, np.ndarray]]]:
+    """TINY stopped when its warm start ends (trial 2) and again after trial 3, resumed each
+    time: the run directory and the checkpoint arrays at the two stops."""
+    out = tmp_path_factory.mktemp("pieces")
+    return out, train_in_pieces(TrainConfig(**TINY), out, (2, 3))
+
+
 @pytest.mark.slow
-def test_probes_after_the_warm_start_only(tmp_path: Path) -> None:
-    """No statistics in the warm start; after it probes of every action are credited,
-    and the baseline far more often."""
-    cfg = TrainConfig(**{**TINY, "trials": 2})
-    run_training(cfg, tmp_path / "warm", progress=False)
-    arrays, _ = load_checkpoint(tmp_path / "warm" / CHECKPOINT)
-    assert arrays["action_stats_w"].sum() == 0.0
-    run_training(TrainConfig(**TINY), tmp_path / "run", progress=False)
-    stats = ActionStats.from_arrays(load_checkpoint(tmp_path / "run" / CHECKPOINT)[0])
+def test_probes_after_the_warm_start_only(trained_runs: TrainedRuns, pieces: tuple[
+        Path, list[dict[str, np.ndarray]]]) -> None:
+    """No statistics in the warm start (the checkpoint when its 2 trials end); after it
+    probes of every action are credited, and the baseline far more often."""
+    after_warm = pieces[1][0]
+    assert after_warm["action_stats_w"].sum() == 0.0
+    run = trained_runs.get(TrainConfig(**TINY))
+    stats = ActionStats.from_arrays(load_checkpoint(run / CHECKPOINT)[0])
     assert stats is not None
     probes = stats.w[:, :BASELINE].sum(axis=0)
     assert (probes > 0).all()
@@ -266,12 +279,18 @@ def test_probes_after_the_warm_start_only(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_probes_resume_bit_identical(tmp_path: Path) -> None:
-    assert_resume_bit_identical(TrainConfig(**TINY), tmp_path, 3, "action_stats_s")
+def test_probes_resume_bit_identical(trained_runs: TrainedRuns, pieces: tuple[
+        Path, list[dict[str, np.ndarray]]]) -> None:
+    """Resumed after the warm start and again after trial 3, with statistics held by then:
+    the same checkpoint arrays as the straight run."""
+    out, (_, after_third) = pieces
+    assert after_third["action_stats_w"].sum() > 0.0
+    assert_same_checkpoint(trained_runs.get(TrainConfig(**TINY)), out, "action_stats_s")
 
 
 @pytest.mark.slow
-def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_export_safe(trained_runs: TrainedRuns, tmp_path: Path,
+                     capsys: pytest.CaptureFixture[str]) -> None:
     """--safe writes one-hot q-max tables whose consequents are the expert's except the
     reported changes; the engine loads them. A run without probes is refused."""
     import engine_c
@@ -279,9 +298,9 @@ def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     from mirosot.cli import main
     from sim.engine_team import expert_consequents
 
-    run_training(TrainConfig(**TINY), tmp_path / "run", progress=False)
+    run = str(trained_runs.get(TrainConfig(**TINY)))
     out = tmp_path / "safe.bin"
-    assert main(["export", str(tmp_path / "run"), "--safe", "--out", str(out)]) == 0
+    assert main(["export", run, "--safe", "--out", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["form"] == "safe" and summary["n_joint_teammates"] == 0
     tables = read_tables(out.read_bytes())
@@ -293,38 +312,37 @@ def test_export_safe(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
         want[rule] = to
     assert np.array_equal(tables.consequents, want)
     engine_c.Engine(out.read_bytes())
-    run_training(TrainConfig(**{**TINY, "probe_rate": 0.0}), tmp_path / "plain",
-                 progress=False)
-    assert main(["export", str(tmp_path / "plain"), "--safe", "--out", str(out)]) == 2
+    # without probes, trained one trial past the warm start (where a probing run has
+    # statistics: test_probes_resume_bit_identical)
+    plain = trained_runs.get(TrainConfig(**{**TINY, "probe_rate": 0.0}), stop_after=3)
+    assert main(["export", str(plain), "--safe", "--out", str(out)]) == 2
     assert "probe_rate > 0" in capsys.readouterr().err
-    assert "action_stats_s" not in load_checkpoint(tmp_path / "plain" / CHECKPOINT)[0]
-    assert main(["export", str(tmp_path / "run"), "--safe", "--confidence", "1.5",
-                 "--out", str(out)]) == 2
+    assert "action_stats_s" not in load_checkpoint(plain / CHECKPOINT)[0]
+    assert main(["export", run, "--safe", "--confidence", "1.5", "--out", str(out)]) == 2
     assert "confidence" in capsys.readouterr().err
-    assert main(["export", str(tmp_path / "run"), "--pool", str(tmp_path / "run"),
-                 "--out", str(out)]) == 2
+    assert main(["export", run, "--pool", run, "--out", str(out)]) == 2
     assert "need --safe" in capsys.readouterr().err
 
 
 @pytest.mark.slow
-def test_export_safe_pools_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_export_safe_pools_runs(trained_runs: TrainedRuns, tmp_path: Path,
+                                capsys: pytest.CaptureFixture[str]) -> None:
     """--pool adds another run's units (the tested count can only grow); runs whose probes
-    mean something else (another hold length) are refused."""
+    mean something else (another hold length) are refused (the refusal reads the configs:
+    the other run's untrained start is enough)."""
     from mirosot.cli import main
 
-    run_training(TrainConfig(**TINY), tmp_path / "a", progress=False)
-    run_training(TrainConfig(**{**TINY, "seed": 6}), tmp_path / "b", progress=False)
-    run_training(TrainConfig(**{**TINY, "explore_hold": 6}), tmp_path / "c", progress=False)
+    a = str(trained_runs.get(TrainConfig(**TINY)))
+    b = str(trained_runs.get(TrainConfig(**{**TINY, "seed": 6})))
+    c = str(trained_runs.get(TrainConfig(**{**TINY, "explore_hold": 6}), stop_after=0))
     out = str(tmp_path / "t.bin")
     summaries = []
-    for extra in ([], ["--pool", str(tmp_path / "b")]):
-        assert main(["export", str(tmp_path / "a"), "--safe", "--min-units", "2", *extra,
-                     "--out", out]) == 0
+    for extra in ([], ["--pool", b]):
+        assert main(["export", a, "--safe", "--min-units", "2", *extra, "--out", out]) == 0
         summaries.append(json.loads(capsys.readouterr().out)["safe"])
     assert summaries[1]["probes_weight"] > summaries[0]["probes_weight"]
-    assert summaries[1]["pooled_runs"] == [str(tmp_path / "b")]
-    assert main(["export", str(tmp_path / "a"), "--safe", "--pool", str(tmp_path / "c"),
-                 "--out", out]) == 2
+    assert summaries[1]["pooled_runs"] == [b]
+    assert main(["export", a, "--safe", "--pool", c, "--out", out]) == 2
     assert "explore_hold" in capsys.readouterr().err
 
 
@@ -387,29 +405,29 @@ def test_a_probe_holds_even_the_greedy_action() -> None:
 
 
 @pytest.mark.slow
-def test_export_safe_balance_and_guard(tmp_path: Path,
+def test_export_safe_balance_and_guard(trained_runs: TrainedRuns, tmp_path: Path,
                                        capsys: pytest.CaptureFixture[str]) -> None:
-    """--balance groups the runs by the opponents they played; --guard adds guard groups
-    and every change or candidate reports its t value per group. Refused: a run given
-    twice, a guard that played the gated runs' opponents, either option without --safe."""
+    """--balance groups the runs by the opponents they played (their curricula: a and c
+    the four tiers, b tier2 alone); --guard adds guard groups and every change or candidate
+    reports its t value per group. Refused: a run given twice, a guard that played the
+    gated runs' opponents, either option without --safe."""
     from mirosot.cli import main
 
-    for name, tier, seed in (("a", "tier1", 5), ("b", "tier2", 6), ("c", "tier1", 7)):
-        run_training(TrainConfig(**{**TINY, "seed": seed, "curriculum": [tier]}),
-                     tmp_path / name, progress=False)
-    a, b, c = (str(tmp_path / n) for n in "abc")
+    tiers = "tier1+tier2+tier3+tier4"
+    a, b, c = (str(trained_runs.get(TrainConfig(**{**TINY, **extra}))) for extra in (
+        {}, {"seed": 6, "curriculum": ["tier2"]}, {"seed": 6}))
     out = str(tmp_path / "t.bin")
     base = ["export", a, "--safe", "--min-units", "2", "--out", out]
     assert main([*base, "--pool", b, "--pool", c, "--balance"]) == 0
     safe = json.loads(capsys.readouterr().out)["safe"]
     assert safe["balance"] is True and safe["guards"] == {}
-    assert {k: v["runs"] for k, v in safe["groups"].items()} == {"tier1": [a, c], "tier2": [b]}
+    assert {k: v["runs"] for k, v in safe["groups"].items()} == {tiers: [a, c], "tier2": [b]}
     assert main([*base, "--guard", b]) == 0
     safe = json.loads(capsys.readouterr().out)["safe"]
     assert list(safe["guards"]) == ["tier2"] and safe["balance"] is False
     assert safe["strongest"], "a 4-trial run has candidates at 2 effective units"
     for entry in safe["changes"] + safe["strongest"]:
-        assert set(entry["t_by_group"]) == {"tier1", "tier2"}
+        assert set(entry["t_by_group"]) == {tiers, "tier2"}
     for extra, message in ((["--pool", a], "given twice"),
                            (["--guard", c], "pool them instead")):
         assert main([*base, *extra]) == 2
