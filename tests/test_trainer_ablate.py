@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -14,6 +17,9 @@ from host_trainer.method.config import TrainConfig
 from host_trainer.method.sharing import sharing_due
 from host_trainer.tools.ablate import (
     ABLATION_BASE,
+    QUICK_BASE,
+    QUICK_EVAL_MATCHES,
+    QUICK_EVAL_SECONDS,
     markdown,
     other_sharing_periods,
     run_ablations,
@@ -81,19 +87,92 @@ def test_variant_list_is_the_issues() -> None:
         variants(replace(base, n_joint_teammates=0))
 
 
+# --- tiny ablations: the `--quick` CLI once, then a resumed call with more rows ----------
+
+@dataclass
+class QuickRun:
+    out: Path  # the work directory both calls share
+    record: Path
+    summary: dict[str, Any]  # what `--json` printed
+    stamps: dict[str, int]  # each variant's result.json mtime after the CLI call
+
+
+@pytest.fixture(scope="module")
+def quick_cli(tmp_path_factory: pytest.TempPathFactory) -> QuickRun:
+    """`mirosot bench ablations --quick` (QUICK_BASE, 1 match of 1.5 s per tier) with no
+    seed replicate and no expert row, into a work directory the next test resumes."""
+    from mirosot.cli import main
+
+    root = tmp_path_factory.mktemp("ablations")
+    out, rec = root / "abl", root / "rec"
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        code = main(["bench", "ablations", "--quick", "--json", "--replicates", "0",
+                     "--no-expert", "--record", str(rec), "--out", str(out)])
+    assert code == 0
+    stamps = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("*/result.json")}
+    return QuickRun(out, rec, json.loads(printed.getvalue()), stamps)
+
+
 @pytest.mark.slow
-def test_tiny_ablation_end_to_end_and_resume(tmp_path: Path) -> None:
+def test_bench_ablations_quick_cli(quick_cli: QuickRun,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    from mirosot.cli import main
+
+    summary, rec = quick_cli.summary, quick_cli.record
+    assert summary["command"].startswith("mirosot bench ablations --quick")
+    assert summary["base_config"] == TrainConfig.from_dict(dict(QUICK_BASE)).to_dict()
+    assert summary["eval"]["matches"] == QUICK_EVAL_MATCHES
+    assert summary["eval"]["seconds"] == QUICK_EVAL_SECONDS
+    assert [r["name"] for r in summary["rows"]][:2] == ["full", "uniform_teammates"]
+    assert summary["spread"] is None and "No seed replicate" in (rec / "ablations.md").read_text()
+    assert json.loads((rec / "ablations.json").read_text()) == summary
+    assert main(["bench", "ablations", "--quick", "--matches", "0"]) == 2
+    assert "matches must be" in capsys.readouterr().err
+
+
+def test_quick_without_out_works_in_a_temporary_directory(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]) -> None:
+    """`--quick` without `--out` runs in a temporary directory, removed afterwards (the
+    runner itself is replaced here: the real quick run is the slow test above)."""
+    from host_trainer.tools import ablate
+    from mirosot.cli import main
+
+    seen: list[Path] = []
+
+    def fake(base: TrainConfig, out: str | Path, **kw: Any) -> dict[str, Any]:
+        assert Path(out).is_dir() and base == TrainConfig.from_dict(dict(QUICK_BASE))
+        assert kw["matches"] == QUICK_EVAL_MATCHES and kw["seconds"] == QUICK_EVAL_SECONDS
+        seen.append(Path(out))
+        return {"command": kw["command"]}
+
+    monkeypatch.setattr(ablate, "run_ablations", fake)
+    assert main(["bench", "ablations", "--quick", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == {
+        "command": "mirosot bench ablations --quick --replicates 1"}
+    assert len(seen) == 1 and seen[0].name.startswith("mirosot-ablations-")
+    assert not seen[0].exists()
+
+
+@pytest.mark.slow
+def test_tiny_ablation_end_to_end_and_resume(quick_cli: QuickRun) -> None:
+    """run_ablations on the CLI's work directory, with a seed replicate and the expert row:
+    the six variants are found and not re-played, the two new rows are; a second call
+    re-plays nothing."""
     from engine_c.tables import read_tables
 
-    base = TrainConfig(seed=3, matches=2, trials=2, trial_seconds=3.6, decision_frames=6,
-                       n_joint_teammates=1, sharing_period=1, pnn_relabel_period=1,
-                       pnn_add_threshold=-100.0, eval_period=1, checkpoint_period=1,
-                       curriculum=["tier1"], workers=1)
-    out = tmp_path / "abl"
-    summary = run_ablations(base, out, matches=1, seconds=1.5, replicates=1, expert=True)
+    base = TrainConfig.from_dict(dict(QUICK_BASE))
+    out = quick_cli.out
+    summary = run_ablations(base, out, matches=QUICK_EVAL_MATCHES, seconds=QUICK_EVAL_SECONDS,
+                            replicates=1, expert=True)
     names = [r["name"] for r in summary["rows"]]
     assert names == ["full", "uniform_teammates", "no_sharing", "sharing_2", "selection_qmax",
-                     "independent", "full_seed4", "expert"]
+                     "independent", f"full_seed{base.seed + 1}", "expert"]
+    # the CLI's variants were found, not trained or played again
+    assert sorted(quick_cli.stamps) == sorted(names[:6])
+    for name, stamp in quick_cli.stamps.items():
+        assert (out / name / "result.json").stat().st_mtime_ns == stamp, name
+    assert summary["rows"][:6] == quick_cli.summary["rows"]
     text = (out / "ablations.md").read_text()
     assert text == markdown(summary)
     for name in names:
@@ -111,25 +190,10 @@ def test_tiny_ablation_end_to_end_and_resume(tmp_path: Path) -> None:
     assert sum(s.shape[0] for s in read_tables((out / "full" / "team.bin").read_bytes())
                .pnn_samples) > 0
     # a second call finds every result and re-plays nothing
-    stamp = (out / "full" / "result.json").stat().st_mtime_ns
-    again = run_ablations(base, out, matches=1, seconds=1.5, replicates=1, expert=True)
-    assert (out / "full" / "result.json").stat().st_mtime_ns == stamp
+    stamp = (out / f"full_seed{base.seed + 1}" / "result.json").stat().st_mtime_ns
+    again = run_ablations(base, out, matches=QUICK_EVAL_MATCHES, seconds=QUICK_EVAL_SECONDS,
+                          replicates=1, expert=True)
+    assert (out / f"full_seed{base.seed + 1}" / "result.json").stat().st_mtime_ns == stamp
     strip = ("train_wall_s", "train_cpu_s", "train_decision_steps_per_s", "eval_wall_s")
     assert ([{k: v for k, v in r.items() if k not in strip} for r in again["rows"]]
             == [{k: v for k, v in r.items() if k not in strip} for r in summary["rows"]])
-
-
-@pytest.mark.slow
-def test_bench_ablations_quick_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from mirosot.cli import main
-
-    rec = tmp_path / "rec"
-    assert main(["bench", "ablations", "--quick", "--json", "--replicates", "0", "--no-expert",
-                 "--record", str(rec)]) == 0
-    summary = json.loads(capsys.readouterr().out)
-    assert summary["command"].startswith("mirosot bench ablations --quick")
-    assert [r["name"] for r in summary["rows"]][:2] == ["full", "uniform_teammates"]
-    assert summary["spread"] is None and "No seed replicate" in (rec / "ablations.md").read_text()
-    assert json.loads((rec / "ablations.json").read_text()) == summary
-    assert main(["bench", "ablations", "--quick", "--matches", "0"]) == 2
-    assert "matches must be" in capsys.readouterr().err
