@@ -105,9 +105,16 @@ def test_warm_start_values() -> None:
     assert np.all(Learner(TrainConfig(n_joint_teammates=1)).fq.q == 0.0)
 
 
+@pytest.fixture(scope="module")
+def expert_play() -> dict[str, np.ndarray]:
+    """The expert team's decisions in the matches below (played once for both m)."""
+    return play_evaluation(expert_tables(), "tier3", 2, 0, 15.0).log.arrays()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("m", [1, 3])
-def test_warm_start_exports_the_expert_team(tmp_path: Path, m: int) -> None:
+def test_warm_start_exports_the_expert_team(tmp_path: Path, m: int,
+                                            expert_play: dict[str, np.ndarray]) -> None:
     """At trial 0 the exported greedy policy (q-max, the expert decision period) takes
     exactly the expert team's decisions, match after match."""
     cfg = TrainConfig(seed=1, matches=2, decision_frames=3, n_joint_teammates=m,
@@ -116,8 +123,9 @@ def test_warm_start_exports_the_expert_team(tmp_path: Path, m: int) -> None:
     Trainer(cfg, tmp_path).save()
     data, summary = export_tables(tmp_path)
     assert summary["trial"] == 0
+    assert data != expert_tables()  # our own tables (joint q values), not the expert's
     ours = play_evaluation(data, "tier3", 2, 0, 15.0).log.arrays()
-    expert = play_evaluation(expert_tables(), "tier3", 2, 0, 15.0).log.arrays()
+    expert = expert_play
     assert ours["actions"].shape == expert["actions"].shape and len(ours["actions"]) > 300
     assert np.array_equal(ours["actions"], expert["actions"])
     assert len(set(expert["actions"].ravel().tolist())) >= 3  # a real mix of skills
@@ -199,18 +207,19 @@ def test_selfplay_snapshot_and_resume_bit_identical(tmp_path: Path) -> None:
     # snapshots at trial 1 (the first 'self' trial) and 3 (2 = selfplay_period later)
     arrays, meta = load_checkpoint(straight / CHECKPOINT)
     assert meta["selfplay_trial"] == 3
-    # a run stopped after trial 3 holds the state the last snapshot was taken from
-    third = tmp_path / "third"
-    run_training(cfg, third, progress=False, stop_after=3)
-    t3 = Trainer(cfg, third)
-    t3.load()
-    want, _ = tables_from_state(cfg, t3.learner.fq.q, t3.learner.pnn)
-    assert arrays["selfplay_tables"].tobytes() == want
-    # resumed after trial 2: trial 2 plays the snapshot of trial 1 from the checkpoint
+    # stopped after trial 2 and resumed, trial 2 plays the snapshot of trial 1 from the
+    # checkpoint; stopped again after trial 3, the run holds the state the last snapshot
+    # was taken from; resumed to the end, the same run as the straight one
     split = tmp_path / "split"
     run_training(cfg, split, progress=False, stop_after=2)
     _, mid = load_checkpoint(split / CHECKPOINT)
     assert mid["selfplay_trial"] == 1
+    run_training(cfg, split, progress=False, resume=True, stop_after=1)
+    t3 = Trainer(cfg, split)
+    t3.load()
+    assert t3.trial == 3
+    want, _ = tables_from_state(cfg, t3.learner.fq.q, t3.learner.pnn)
+    assert arrays["selfplay_tables"].tobytes() == want
     run_training(cfg, split, resume=True, progress=False)
     a, b = load_checkpoint(straight / CHECKPOINT)[0], load_checkpoint(split / CHECKPOINT)[0]
     assert a.keys() == b.keys()
