@@ -200,12 +200,18 @@ def test_cli_bench_quick_prints_one_json_object(capsys: pytest.CaptureFixture) -
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("strong", "weak"), [("tier2", "tier1"), ("tier4", "tier2")])
-def test_tier_ordering_holds_where_it_is_decisive(strong: str, weak: str) -> None:
+@pytest.mark.parametrize(("strong", "weak", "matches", "seconds"),
+                         [("tier2", "tier1", 16, 30.0), ("tier4", "tier2", 8, 60.0)])
+def test_tier_ordering_holds_where_it_is_decisive(strong: str, weak: str, matches: int,
+                                                  seconds: float) -> None:
     """The claimed ordering on the pairings that decide it in a few short matches
     (benchmarks/tiers.md: tier2 beats tier1 53:3 over 20 x 120 s; tier4 is two steps
     above tier2); the adjacent organised tiers (tier3 / tier2, tier4 / tier3) are too
-    close for a short test and are measured by `mirosot sim tiers` instead."""
-    row = play_pairing(strong, weak, matches=8, seconds=60.0, seed=3)
+    close for a short test and are measured by `mirosot sim tiers` instead. A batch of
+    matches costs about what one match does (the simulator's numpy work per frame), so
+    tier2 / tier1 plays its 8 minutes of match time as 16 matches of 30 s (at seed 3: 12:0,
+    9 wins to none; 8 x 60 s gave 10:0, 6 to none) at half the frames; tier4 / tier2 keeps
+    8 x 60 s (7:0, 4 to none), where 16 x 30 s was closer (4:1, 4 to 1)."""
+    row = play_pairing(strong, weak, matches=matches, seconds=seconds, seed=3)
     assert row["strong_goals"] > row["weak_goals"]
     assert row["strong_wins"] > row["weak_wins"]
