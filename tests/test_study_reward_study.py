@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pytest
 
 from host_trainer.method.config import TrainConfig
@@ -22,23 +25,48 @@ def test_parse_changes() -> None:
             parse_changes(bad)
 
 
-@pytest.mark.slow
-def test_a_change_to_the_expert_consequent_changes_nothing() -> None:
-    """Both arms play the same trials: with no real change every number is equal, so a
-    difference in the study comes from the change, not from the seeds."""
+@pytest.fixture(scope="module")
+def no_change() -> dict[str, Any]:
+    """The study of a "change" of rule 255 to its own expert consequent."""
     from sim.engine_team import expert_consequents
 
     rule = 255
-    same = run_study(TINY, {rule: int(expert_consequents()[rule])}, "tier4", 2)
+    return run_study(TINY, {rule: int(expert_consequents()[rule])}, "tier4", 2)
+
+
+@pytest.mark.slow
+def test_a_change_to_the_expert_consequent_changes_nothing(no_change: dict[str, Any]) -> None:
+    """Both arms play the same trials: with no real change every number is equal, so a
+    difference in the study comes from the change, not from the seeds."""
+    same = no_change
     assert same["base_trials"] == same["changed_trials"]
     assert all(v["difference"] == 0.0 for v in same["paired"].values())
     assert same["base_trials"][0]["decisions"] > 0
 
 
 @pytest.mark.slow
-def test_a_real_change_plays_differently() -> None:
-    # every rule to clear: a team that only clears plays another game
+def test_a_real_change_plays_differently(no_change: dict[str, Any],
+                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every rule to clear: a team that only clears plays another game. The base arm is the
+    expert team on the same trials as in the study above (the test above shows it plays
+    the same every time), so it is taken from there and only the changed arm is played."""
+    from sim.engine_team import expert_consequents
+    from studies.reward_study import reward_study
+
+    played = []
+    real = reward_study.play_arm
+
+    def play_arm(cfg: TrainConfig, consequents: np.ndarray, opponent: str,
+                 trials: int) -> list[dict[str, Any]]:
+        if np.array_equal(consequents, expert_consequents()):
+            return copy.deepcopy(no_change["base_trials"])
+        played.append(consequents)
+        return real(cfg, consequents, opponent, trials)
+
+    monkeypatch.setattr(reward_study, "play_arm", play_arm)
     result = run_study(TINY, {j: 5 for j in range(729)}, "tier4", 2)
+    assert len(played) == 1 and (played[0] == 5).all()
+    assert result["base_trials"] == no_change["base_trials"]
     assert result["base_trials"] != result["changed_trials"]
     assert set(result["paired"]["reward_per_decision"]) == {"base", "changed", "difference",
                                                              "difference_se"}

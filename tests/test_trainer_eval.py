@@ -170,7 +170,8 @@ def test_same_result_however_the_matches_are_batched_or_spread() -> None:
 
     tables = engine_c.default_tables()
     opponents = ["tier1", "expert"]
-    together = {k: r.metrics for k, r in play_opponents(tables, opponents, 3, 4, 6.0, 1).items()}
+    together_runs = play_opponents(tables, opponents, 3, 4, 6.0, 1)
+    together = {k: r.metrics for k, r in together_runs.items()}
     one_by_one = {}
     old = pool.MAX_CHUNK
     try:
@@ -184,8 +185,7 @@ def test_same_result_however_the_matches_are_batched_or_spread() -> None:
     assert text == json.dumps(one_by_one, sort_keys=True) == json.dumps(spread, sort_keys=True)
     assert together["tier1"]["decisions"] > 0
     # and the matches do differ from one another (not one match copied three times)
-    run = play_evaluation(tables, "tier1", 3, 4, 6.0)
-    states = run.log.arrays()
+    states = together_runs["tier1"].log.arrays()
     assert not np.array_equal(states["states"][states["match"] == 0][:5],
                               states["states"][states["match"] == 1][:5])
 
