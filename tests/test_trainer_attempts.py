@@ -263,11 +263,13 @@ def test_bad_input_is_refused() -> None:
 @pytest.mark.slow
 def test_expert_team_rates_in_matches_are_not_near_zero() -> None:
     """The skill-episode measure gave the expert team 0-5 % in matches; completions over
-    attempts must give it rates of the order of its scenario successes."""
+    attempts must give it rates of the order of its scenario successes. Two minutes of
+    match time as 8 matches of 15 s (a batch costs little more than one match; at seed 0:
+    shoot 30 attempts at 43 %, intercept 16 at 50 %; 4 x 30 s gave 23 at 39 %, 15 at 60 %)."""
     from host_trainer.evaluation.evaluate import play_evaluation
     from sim.engine_team import expert_tables
 
-    m = play_evaluation(expert_tables(), "tier2", 4, 0, seconds=30.0).metrics
+    m = play_evaluation(expert_tables(), "tier2", 8, 0, seconds=15.0).metrics
     counted = [name for name in ("shoot", "pass") if m["attempts"][name] > 10]
     assert counted, m["attempts"]
     assert max(m["success"][name] for name in counted) > 0.2, m["success"]

@@ -194,12 +194,13 @@ def test_goals_only_trial_moves_q_and_reaches_the_pnn() -> None:
     but Eq 27's and q from 0, so every TD error is 0 until a goal pays (r + gamma V(s') -
     Q(s, a) = 0 + 0 - 0): q stays exactly 0 unless a goal's reward reaches it. After a
     trial with goals q has moved, and the PNN's class rewards (Eq 10) saw the goals'
-    +-10 shares."""
+    +-10 shares. Six minutes of play as 24 matches of 15 s (the simulator's cost per frame
+    barely grows with the batch; at seed 3: 10 goals, max |q| 0.20; 12 x 30 s gave 7, 0.24)."""
     import engine_c
     from host_trainer.method.config import TrainConfig
     from host_trainer.training.rollout import Learner, run_trial
 
-    cfg = TrainConfig(seed=3, matches=12, trial_seconds=30.0, decision_frames=6,
+    cfg = TrainConfig(seed=3, matches=24, trial_seconds=15.0, decision_frames=6,
                       n_joint_teammates=0, selection="qmax", reward_tau=0.0,
                       reward_possession_ratio=0.0, reward_possession_change=0.0,
                       reward_right_action=0.0, workers=1)
