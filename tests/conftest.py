@@ -11,6 +11,8 @@ command: ``pytest --hypothesis-seed=N tests/test_that_failed.py``.
 
 import os
 import secrets
+import sys
+from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 import pytest
@@ -78,3 +80,37 @@ def pytest_terminal_summary(terminalreporter, exitstatus: int, config: pytest.Co
     seed = config.stash[SEED_KEY]
     terminalreporter.write_line(
         f"hypothesis seed {seed} (reproduce: pytest --hypothesis-seed={seed} ...)")
+
+
+class _EngineOffLimits:
+    """Stands in for the C engine library in a test marked no_c_engine: any use fails."""
+
+    def __getattr__(self, name: str) -> object:
+        raise AssertionError(
+            f"a test marked no_c_engine used the C engine library (lib.{name}); the sanitizer "
+            "run (.ci/run) leaves these tests out, so unmark it")
+
+
+@pytest.fixture(autouse=True)
+def _no_c_engine_guard(request: pytest.FixtureRequest) -> Iterator[None]:
+    """Keeps the `no_c_engine` marker true: in a marked test the C engine library
+    (engine_c._ffi.lib, where `engine_c.Engine` takes it, and every module global bound to
+    it, the test module's `lib` among them) is replaced by a stand-in that fails on use."""
+    if request.node.get_closest_marker("no_c_engine") is None:
+        yield
+        return
+    from engine_c import _ffi
+
+    real, guard = _ffi.lib, _EngineOffLimits()
+    patch = pytest.MonkeyPatch()
+    for module in list(sys.modules.values()):
+        try:
+            bound = [name for name, value in vars(module).items() if value is real]
+        except TypeError:  # an entry without a namespace
+            continue
+        for name in bound:
+            patch.setattr(module, name, guard)
+    try:
+        yield
+    finally:
+        patch.undo()

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 from engine_c.golden.features import Ball, FeatureParams
 from engine_c.golden.frame import Frame, Robot
+from engine_c.golden.tables import TablesView
 from engine_c.tables import build_tables, read_tables
 
 Q = 65536
@@ -199,6 +200,16 @@ class CTables:
 def c_tables(kind: str) -> CTables:
     """CTables of one `table_bytes` kind, loaded once per test session."""
     return CTables(table_bytes(kind))
+
+
+@cache
+def golden_view(kind: str) -> TablesView:
+    """The golden model's view of one `table_bytes` kind (no C), loaded once per session."""
+    from engine_c.golden import tables as gt
+
+    code, view = gt.mirosot_tables_load(table_bytes(kind))
+    assert code == 0
+    return view
 
 
 # --- any table the loader accepts ------------------------------------------------------

@@ -75,6 +75,7 @@ def test_c_step_any_int32_frame_within_limits(fs: list) -> None:
             assert all(abs(cmd.wheel[i][k]) <= limit for i in range(5) for k in range(2))
 
 
+@pytest.mark.no_c_engine
 @settings(max_examples=15)
 @given(sequences(max_len=6))
 def test_golden_step_any_int32_frame_within_limits(seq: list) -> None:
@@ -153,6 +154,7 @@ def test_batch_entry_points_refuse_bad_counts() -> None:
     assert lib.mirosot_batch_features(t.e, 0, buf, buf, buf, buf, buf) == 0  # empty batch: fine
 
 
+@pytest.mark.no_c_engine
 @settings(max_examples=300)
 @given(st.tuples(FLAG, ANY_FLOAT, ANY_FLOAT), ROWS, ROWS, STATE, st.integers(0, 2**32 - 1))
 def test_c_quantiser_equals_the_documented_numpy_rule(ball, ours, theirs, state,  # noqa: ANN001
@@ -267,3 +269,14 @@ def test_damaged_tables_with_a_recomputed_crc_are_refused(
     err_text = capsys.readouterr().err
     assert "cannot load tables" in err_text and f"code {code}" in err_text
     assert not log.exists(), "refused before the match started"
+
+
+@pytest.mark.no_c_engine
+def test_no_c_engine_marker_makes_the_library_unusable() -> None:
+    """The guard behind the marker (tests/conftest.py): in a marked test the C engine
+    library fails on use, through engine_c.Engine and through a module's own `lib`, so a
+    marked test that calls it fails here instead of being left out of the sanitizer run."""
+    with pytest.raises(AssertionError, match="marked no_c_engine"):
+        engine_c.Engine()
+    with pytest.raises(AssertionError, match="marked no_c_engine"):
+        lib.mirosot_engine_reset(ffi.NULL)

@@ -305,6 +305,7 @@ def check_float_bound(got: gf.Features, ref: list[dict[int, Term]]) -> int:
     return checked
 
 
+@pytest.mark.no_c_engine
 @settings(max_examples=300, database=None)
 @given(st.lists(field_robots(), min_size=5, max_size=5),
        st.lists(field_robots(), min_size=5, max_size=5), FIELD_COORD,

@@ -17,6 +17,8 @@ from engine_c.rules import (
     parse_rules,
 )
 
+pytestmark = pytest.mark.no_c_engine  # the rule text is Python alone (engine_c/rules.py)
+
 
 def index(*terms: int) -> int:
     return sum(t * 3 ** (5 - i) for i, t in enumerate(terms))

@@ -19,6 +19,7 @@ from engine_strategies import (
     c_ball,
     c_frame,
     frames,
+    golden_view,
     sequences,
     table_shapes,
 )
@@ -38,6 +39,7 @@ from engine_c.golden import skills as gsk
 from engine_c.golden.features import Ball
 from engine_c.golden.frame import Frame, Robot, mirosot_frame_sanitize
 from engine_c.golden.motion import MotionParams, Target
+from engine_c.golden.tables import TablesView
 
 TABLE_KINDS = ["compact", "full1", "qmax1", "noprune1"]
 
@@ -122,10 +124,10 @@ def test_policy_three_joint_teammates_c_equals_golden(shape: TableShape, s: list
         ct.view, s, flat)
 
 
-def _float_policy(ct: CTables, s: list[float], post: list[list[float]]) -> tuple[int, float]:
-    """Float reference of Eq 12-13, 15 and 26 (or q-max); returns (action, margin), the margin
-    being the distance of the decisive quantity from its nearest decision boundary."""
-    v = ct.view
+def _float_policy(v: TablesView, s: list[float], post: list[list[float]]) -> tuple[int, float]:
+    """Float reference of Eq 12-13, 15 and 26 (or q-max) on tables `v`; returns (action,
+    margin), the margin being the distance of the decisive quantity from its nearest decision
+    boundary."""
     a, b, c = (np.array(x, dtype=float).reshape(6, 3) for x in (v.mf_a, v.mf_b, v.mf_c))
     a, c = a / Q, c / Q
     mu = 1.0 / (1.0 + np.abs((np.array(s)[:, None] - c) / a) ** (2 * b))
@@ -163,17 +165,18 @@ def _float_policy(ct: CTables, s: list[float], post: list[list[float]]) -> tuple
 DECISION_MARGIN = 0.01
 
 
+@pytest.mark.no_c_engine
 @pytest.mark.parametrize("kind", ["compact", "full1", "qmax1"])
 @settings(max_examples=100, suppress_health_check=[HealthCheck.filter_too_much])
 @given(st.lists(st.integers(0, Q), min_size=6, max_size=6),
        st.lists(st.lists(st.integers(0, Q), min_size=6, max_size=6).filter(lambda r: sum(r) > 0),
                 min_size=3, max_size=3))
 def test_policy_selection_matches_float(kind: str, s: list[int], post: list[list[int]]) -> None:
-    ct = tables(kind)
+    view = golden_view(kind)  # the golden model against the float formulas: no C here
     post = [[round(v * Q / sum(row)) for v in row] for row in post]  # rows that sum to ~1
-    ref, margin = _float_policy(ct, [v / Q for v in s], [[v / Q for v in row] for row in post])
+    ref, margin = _float_policy(view, [v / Q for v in s], [[v / Q for v in row] for row in post])
     assume(margin > DECISION_MARGIN)
-    got = gp.mirosot_policy_decide(ct.view, s, [v for row in post for v in row])
+    got = gp.mirosot_policy_decide(view, s, [v for row in post for v in row])
     assert got == ref
 
 
