@@ -310,11 +310,9 @@ def placement_is_legal(
     walls, of the ball and of every other robot. poses (B, 2, 5, 3), ball (B, 2)."""
     geom = geom or Geometry(field.HALF_LENGTH, field.HALF_WIDTH)
     b = poses.shape[0]
-    flat = poses.reshape(b, 10, 3)
-    rules = robot_legality(poses, ball, situation, situation_team, half, geom)
-    walls = robots_clear_of_walls(flat, geom)
-    apart = ~robot_pair_overlaps(flat)
-    return np.all(rules.reshape(b, 10) & walls & apart, axis=1)
+    rules_and_walls = _legal_poses(poses, ball, situation, situation_team, half, geom)
+    apart = ~robot_pair_overlaps(poses.reshape(b, 10, 3))
+    return np.all(rules_and_walls.reshape(b, 10) & apart, axis=1)
 
 
 def enforce_placement(

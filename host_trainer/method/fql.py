@@ -226,6 +226,10 @@ class Fired:
         return out
 
 
+BATCH_STEPS = ("mean", "sequential")
+"""How Eq 18's updates of the B matches of one tick combine (Traces.apply)."""
+
+
 class Traces:
     """Eligibility traces (Eq 19) of B matches x 4 agents, each decision row on its own.
 
@@ -296,7 +300,7 @@ class Traces:
     def apply(self, q: np.ndarray, delta: np.ndarray, lr: float | None = None) -> None:
         """Eq 18: q[i, j, l] += Delta Q_b,i * e_b,i(j, l) over the matches b whose trace of
         (i, j, l) takes part (delta (B, 4) = lr * TD error, q (4, 729, 6, K) in place),
-        combined over the batch by `batch_step` (docs/training.md "One step per batch"):
+        combined over the batch by `batch_step` (docs/training.md "Batch normalisation"):
 
         - 'mean': the mean of the n matches' Eq 18 updates, so the step does not grow with
           the batch size - and a tick of B matches moves an entry once, as one match would;
@@ -333,10 +337,6 @@ class Traces:
         mean_err = np.add.reduceat(per_key, first) / (lr * e_sum)  # e_bar (delta = lr * err)
         keep = np.log1p(-np.minimum(lr * e_key, 1.0 - 1e-12))  # log (1 - lr e_b)
         out[flat] += -np.expm1(np.add.reduceat(keep, first)) * mean_err
-
-
-BATCH_STEPS = ("mean", "sequential")
-"""How Eq 18's updates of the B matches of one tick combine (Traces.apply)."""
 
 
 @dataclass
